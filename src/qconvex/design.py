@@ -1,0 +1,163 @@
+"""The one entry point: ``design(problem, structure, method=..., **options)``.
+
+:func:`design` dispatches to a route (one small class per method, settings in its
+constructor), then does what every method shares, written once here:
+
+1. check that (29) is well posed for the structure (:meth:`InnerLoopProblem.check_structure`);
+2. run the route under its time limit;
+3. verify the returned filter independently: the structure (k and q exact, and n
+   unless the route documents that it does not honour the order), stability, and
+   the gamma of (29) on continuous frequency (:func:`qconvex.evaluate`);
+4. return a :class:`Design` whose ``gamma`` is the verified figure.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from types import MappingProxyType
+from typing import Mapping
+
+from .errors import InfeasibleError, InvalidStructureError
+from .evaluation import evaluate
+from .limits import Deadline, check_time_limit
+from .problem import InnerLoopProblem
+from .results import Design, GammaBracket, SolverStatistics, Status
+from .routes.base import Route
+from .routes.classical import BesselRoute, BinomialRoute, ButterworthRoute
+from .structure import Structure
+
+__all__ = ["design", "ROUTES", "available_methods"]
+
+#: The design methods by ``method=`` name (read-only).
+ROUTES: Mapping[str, type[Route]] = MappingProxyType({
+    route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute)
+})
+
+
+def available_methods() -> tuple[str, ...]:
+    """Names accepted by ``design(..., method=...)``."""
+    return tuple(ROUTES)
+
+
+def make_route(method: str, options: Mapping[str, object]) -> Route:
+    """Construct the route for ``method`` with ``options``, with clear errors.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method.
+    TypeError
+        For an option the method does not take (the message lists the valid ones).
+    """
+    if method not in ROUTES:
+        raise ValueError(f"unknown method {method!r}; choose one of {available_methods()}")
+    route_class = ROUTES[method]
+    valid = [f.name for f in dataclasses.fields(route_class) if f.init]
+    unknown = sorted(set(options) - set(valid))
+    if unknown:
+        raise TypeError(
+            f"design(method={method!r}) got unknown option(s) {unknown}; valid options: {valid}"
+        )
+    return route_class(**options)
+
+
+def design(
+    problem: InnerLoopProblem,
+    structure: Structure,
+    method: str,
+    **options: object,
+) -> Design:
+    """Design a Q-filter for problem (29) with the chosen method, and verify it.
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+        Weights W_C and W_TD of (29).
+    structure : Structure
+        Omega(n, k, q) of (2).
+    method : str
+        One of :func:`available_methods`: ``"binomial"``, ``"butterworth"``,
+        ``"bessel"`` (classical filters tuned by bandwidth; they need n = k + q).
+    **options
+        Settings of the method's route (see its class, e.g.
+        :class:`qconvex.routes.classical.ClassicalRoute`); every route takes
+        ``time_limit`` (seconds).
+
+    Returns
+    -------
+    Design
+        ``design.gamma`` is the gamma of (29) verified on continuous frequency.
+
+    Raises
+    ------
+    InvalidStructureError
+        If the structure does not fit the method or the problem (W_TD Q improper,
+        too many integrators in W_C), or a route returned a filter without the
+        exact structure (a bug, reported rather than hidden).
+    InfeasibleError
+        If no filter of the structure satisfies ||W_TD Q||_inf < 1 (carries the
+        status and statistics).
+    TypeError, ValueError
+        For unknown methods or options.
+
+    Examples
+    --------
+    >>> from qconvex import InnerLoopProblem, Structure, design, integral_weight, makeweight
+    >>> problem = InnerLoopProblem(integral_weight(0), makeweight(0.01, 100.0, 4.0))
+    >>> result = design(problem, Structure(2, 2, 0), method="binomial")
+    >>> result.gamma > 0 and result.q_filter.den[0][0].size == 3
+    True
+    """
+    if not isinstance(problem, InnerLoopProblem):
+        raise TypeError(f"problem must be an InnerLoopProblem, got {type(problem).__name__}")
+    if not isinstance(structure, Structure):
+        raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")
+    route = make_route(method, options)
+    problem.check_structure(structure)
+    deadline = Deadline(check_time_limit(getattr(route, "time_limit", None)))
+    start = time.perf_counter()
+    try:
+        outcome = route.solve(problem, structure, deadline)
+    except InfeasibleError as error:
+        if error.statistics is None:
+            error.statistics = SolverStatistics(
+                time.perf_counter() - start, 0, 0, error.status or Status.INFEASIBLE, str(error)
+            )
+        raise
+    wall_time = time.perf_counter() - start
+    coefficients = outcome.filter
+    _verify_structure(route, structure, coefficients)
+    evaluation = evaluate(problem, coefficients)
+    statistics = SolverStatistics(
+        wall_time=wall_time, n_solves=outcome.n_solves, n_iterations=outcome.n_iterations,
+        status=outcome.status, message=outcome.message,
+    )
+    if not evaluation.feasible:
+        raise InfeasibleError(
+            f"method {method!r} returned a filter that fails verification: {evaluation.message}",
+            bracket=GammaBracket(0.0, outcome.upper_bound), status=Status.INFEASIBLE,
+            statistics=statistics,
+        )
+    return Design(
+        method=method, structure=structure, q_filter=coefficients.to_transfer_function(),
+        evaluation=evaluation, statistics=statistics,
+        bracket=GammaBracket(evaluation.gamma, outcome.upper_bound),
+        claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,
+    )
+
+
+def _verify_structure(route: Route, structure: Structure, coefficients) -> None:
+    """Raise if a route's filter does not have the exact requested structure."""
+    k, q = structure.relative_degree, structure.internal_model_order
+    problems = []
+    if coefficients.relative_degree != k:
+        problems.append(f"relative degree {coefficients.relative_degree} != k = {k}")
+    if coefficients.internal_model_order < q:
+        problems.append(f"a_i = b_i holds only for i <= {coefficients.internal_model_order} < q = {q}")
+    if route.honours_order and coefficients.order != structure.order:
+        problems.append(f"order {coefficients.order} != n = {structure.order}")
+    if problems:
+        raise InvalidStructureError(
+            f"method {route.name!r} returned a filter outside {structure}: " + "; ".join(problems)
+        )

@@ -1,0 +1,99 @@
+"""Exception hierarchy of qconvex.
+
+Every error the library raises on purpose derives from :class:`QconvexError`, and
+each concrete class also derives from the builtin a caller would expect
+(``ValueError`` for bad input, ``RuntimeError`` for a failed computation), so that
+``except ValueError`` keeps working in user code.  Messages name the offending value,
+the rule it breaks and what to do about it.
+
+=============================  ===============================================
+class                          raised when
+=============================  ===============================================
+``InvalidStructureError``      Omega(n, k, q) of (2) is violated, or a filter
+                               does not have the structure it must have
+``InvalidWeightError``         a weight is unstable, improper where it must be
+                               proper, zero, non-finite, or of the wrong kind
+``InvalidGridError``           a frequency grid is not finite, positive and
+                               increasing, or misses the weights' corners
+``InfeasibleError``            no filter of the structure meets the bound
+                               (for example ``||W_TD Q||_inf < 1`` cannot hold)
+``SolverError``                an optimiser or Riccati solver failed and no
+                               verified design could be produced
+``TimeLimitError``             a search hit its time limit before it found any
+                               verified design
+=============================  ===============================================
+
+The last three carry what is known when they are raised (``bracket``, ``status``,
+``statistics``) so that a sweep can record the failure instead of losing it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = [
+    "QconvexError",
+    "InvalidStructureError",
+    "InvalidWeightError",
+    "InvalidGridError",
+    "InfeasibleError",
+    "SolverError",
+    "TimeLimitError",
+]
+
+
+class QconvexError(Exception):
+    """Base class of every error raised on purpose by qconvex."""
+
+
+class InvalidStructureError(QconvexError, ValueError):
+    """A filter structure Omega(n, k, q) is invalid or is not met."""
+
+
+class InvalidWeightError(QconvexError, ValueError):
+    """A weighting function is not admissible for the problem it is used in."""
+
+
+class InvalidGridError(QconvexError, ValueError):
+    """A frequency grid (or frequency-response data) is not usable."""
+
+
+class _SearchError(QconvexError):
+    """A search ended without a verified design; carries what is known.
+
+    Parameters
+    ----------
+    message : str
+        What went wrong and what to try.
+    bracket : GammaBracket or None
+        The bracket on gamma known when the search stopped.
+    status : Status or None
+        The search status.
+    statistics : SolverStatistics or None
+        Time, number of solves and iterations spent.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        *,
+        bracket: Any = None,
+        status: Any = None,
+        statistics: Any = None,
+    ) -> None:
+        super().__init__(message)
+        self.bracket = bracket
+        self.status = status
+        self.statistics = statistics
+
+
+class InfeasibleError(_SearchError, ValueError):
+    """No filter of the requested structure satisfies the robustness bound."""
+
+
+class SolverError(_SearchError, RuntimeError):
+    """A numerical solver failed and no verified design is available."""
+
+
+class TimeLimitError(_SearchError, TimeoutError):
+    """A search ran out of time before it found any verified design."""

@@ -1,0 +1,433 @@
+"""The exact evaluator: the verified gamma of (29) on continuous frequency.
+
+This module is the yardstick of the project: every design's gamma is the figure it
+computes, whatever produced the filter.
+
+Notes
+-----
+Write A(s) = W_C(s) (1 - Q(s)) and B(s) = W_TD(s) Q(s).  For a stable Q, (29) holds
+with value gamma iff
+
+    f(u) = sup_w  u |A(jw)|^2 + |B(jw)|^2  <=  1,      u = gamma^2.
+
+f is a supremum of functions affine in u, hence convex and increasing, with
+f(0) = ||B||_inf^2.  The largest admissible u is therefore
+
+    u* = inf_w  g(w),   g(w) = (1 - |B(jw)|^2) / |A(jw)|^2,
+
+and it is bracketed by two sequences that need only H-infinity norms:
+
+* upper bounds: g(w) at any frequency is an upper bound on u*; taking w at the peak
+  of the stacked system [sqrt(u) A; B] is exactly a Newton step on f(u) = 1 from
+  the right (the active frequency's slope |A|^2 is a subgradient), so the upper
+  bounds decrease monotonically and quickly to u*;
+* lower bounds: by convexity f lies below its chord from (0, f(0)) to (u, f(u)),
+  so u (1 - f(0)) / (f(u) - f(0)) is certified feasible.
+
+Each f(u) is computed by the Hamiltonian method (SLICOT AB13DD, see
+:mod:`qconvex.norms`) on a frequency-scaled realisation in which 1 - Q enters as
+s^(q+1) R(s) / N(s) with the integrators of W_C cancelled exactly.  The reported
+``gamma`` is the certified lower end of the bracket (its relative width is below
+``tolerance``).
+
+For frequency-data weights the problem is only defined at the data frequencies and
+the same quantities are computed there (``exact`` is False).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InvalidStructureError
+from .norms import NORM_TOLERANCE, hinf_norm
+from .problem import InnerLoopProblem
+from .qfilter import FilterCoefficients, as_filter_coefficients
+from .realization import Realization, series, stack_outputs
+from .structure import Structure
+from .weights import RationalWeight
+
+__all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma"]
+
+#: Relative width of the gamma bracket at which :func:`evaluate` stops.
+GAMMA_TOLERANCE = 1e-8
+#: Newton/secant steps allowed in :func:`evaluate` before it reports the bracket.
+MAX_GAMMA_ITERATIONS = 60
+
+
+@dataclass(frozen=True, repr=False)
+class Evaluation:
+    """What a Q-filter achieves on problem (29), evaluated independently.
+
+    Attributes
+    ----------
+    gamma : float
+        The verified gamma: largest gamma (to ``gamma_upper``) with
+        ||[gamma W_C (1 - Q); W_TD Q]||_inf <= 1.  0 when no gamma works.
+    gamma_upper : float
+        Upper end of the bracket on gamma (equal to ``gamma`` up to the tolerance).
+    robustness_norm : float
+        ||W_TD Q||_inf (inf for an unstable Q).
+    robustness_peak_frequency : float or None
+        Where it peaks (rad/s; inf means the limit at infinite frequency).
+    performance_norm : float
+        ||W_C (1 - Q)||_inf.
+    performance_peak_frequency : float or None
+        Where it peaks (rad/s).
+    binding_frequency : float or None
+        Where the stacked bound of (29) is tight at ``gamma``.
+    sensitivity_peak : float
+        ||1 - Q||_inf.
+    q_peak : float
+        ||Q||_inf.
+    stable : bool
+        All poles of Q in the open left half plane.
+    spectral_abscissa : float
+        Largest real part of the poles of Q (rad/s).
+    order, relative_degree, internal_model_order : int
+        The structure found in the coefficients: n = deg N, k = deg N - deg M, and the
+        largest q with a_i = b_i exactly for i <= q (-1 if a_0 != b_0).
+    feasible : bool
+        Stable, ||W_TD Q||_inf < 1 and W_C (1 - Q) bounded, so gamma > 0.
+    exact : bool
+        True: computed on continuous frequency; False: only at the data frequencies
+        of frequency-response weights.
+    message : str
+        Why the filter is infeasible, or notes on the evaluation.
+    """
+
+    gamma: float
+    gamma_upper: float
+    robustness_norm: float
+    robustness_peak_frequency: float | None
+    performance_norm: float
+    performance_peak_frequency: float | None
+    binding_frequency: float | None
+    sensitivity_peak: float
+    q_peak: float
+    stable: bool
+    spectral_abscissa: float
+    order: int
+    relative_degree: int
+    internal_model_order: int
+    feasible: bool
+    exact: bool
+    message: str = ""
+
+    @property
+    def structure(self) -> Structure | None:
+        """The Omega(n, k, q) found in the coefficients (None if q < 0 or k < 1)."""
+        if self.relative_degree < 1 or self.internal_model_order < 0:
+            return None
+        return Structure(self.order, self.relative_degree, self.internal_model_order)
+
+    def summary(self) -> str:
+        """A short human-readable table."""
+        rows = [
+            ("gamma (verified)", f"{self.gamma:.6g}"),
+            ("||W_TD Q||_inf", f"{self.robustness_norm:.6g}" + _at(self.robustness_peak_frequency)),
+            ("||W_C (1-Q)||_inf", f"{self.performance_norm:.6g}" + _at(self.performance_peak_frequency)),
+            ("binding frequency", _freq(self.binding_frequency)),
+            ("||1-Q||_inf, ||Q||_inf", f"{self.sensitivity_peak:.4g}, {self.q_peak:.4g}"),
+            ("stable", f"{self.stable} (max Re pole {self.spectral_abscissa:.4g})"),
+            ("structure found", f"n={self.order}, k={self.relative_degree}, q={self.internal_model_order}"),
+            ("evaluated on", "continuous frequency" if self.exact else "data frequencies only"),
+        ]
+        if self.message:
+            rows.append(("note", self.message))
+        width = max(len(name) for name, _ in rows)
+        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+    def __repr__(self) -> str:
+        return f"Evaluation(gamma={self.gamma:.6g}, robustness_norm={self.robustness_norm:.6g}, feasible={self.feasible})"
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+def _freq(value: float | None) -> str:
+    if value is None:
+        return "-"
+    return "infinity" if math.isinf(value) else f"{value:.6g} rad/s"
+
+
+def _at(value: float | None) -> str:
+    return "" if value is None else f" at {_freq(value)}"
+
+
+def stacked_responses(
+    problem: InnerLoopProblem, q_filter: object, omega: ArrayLike
+) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
+    """W_C(jw) (1 - Q(jw)) and W_TD(jw) Q(jw) at the given frequencies, exactly.
+
+    1 - Q is evaluated from (N - M) / N with its zeros at s = 0 cancelled against the
+    integrators of W_C, so the values are accurate down to w = 0.
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+    q_filter : control.TransferFunction or FilterCoefficients
+    omega : array_like
+        Frequencies in rad/s (for frequency-data weights: data frequencies).
+
+    Returns
+    -------
+    performance_row, robustness_row : ndarray of complex
+    """
+    coefficients = as_filter_coefficients(q_filter)
+    omega = np.asarray(omega, dtype=float)
+    j0 = _sensitivity_zeros(coefficients)
+    performance = problem.performance.response(omega, s_power=j0) * \
+        coefficients.sensitivity_response(omega, s_power=-j0)
+    robustness = problem.robustness.response(omega) * coefficients.response(omega)
+    return performance, robustness
+
+
+def gridded_gamma(problem: InnerLoopProblem, q_filter: object, omega: ArrayLike) -> float:
+    """The gamma of (29) checked only at the given frequencies (an upper bound).
+
+    Returns min over the grid of sqrt(1 - |W_TD Q|^2) / |W_C (1 - Q)|, or 0 if
+    |W_TD Q| >= 1 at a grid point.
+    """
+    performance, robustness = stacked_responses(problem, q_filter, omega)
+    return _grid_gamma(np.abs(performance), np.abs(robustness))[0]
+
+
+def _grid_gamma(a: NDArray, b: NDArray) -> tuple[float, int]:
+    if np.any(b >= 1.0):
+        return 0.0, int(np.argmax(b))
+    with np.errstate(divide="ignore"):
+        bound = np.sqrt(1.0 - b**2) / a
+    index = int(np.argmin(bound))
+    return float(bound[index]), index
+
+
+def _sensitivity_zeros(coefficients: FilterCoefficients) -> int:
+    difference = coefficients.sensitivity_numerator()
+    return int(np.flatnonzero(difference)[0])
+
+
+def evaluate(
+    problem: InnerLoopProblem,
+    q_filter: object,
+    *,
+    tolerance: float = GAMMA_TOLERANCE,
+    max_iterations: int = MAX_GAMMA_ITERATIONS,
+) -> Evaluation:
+    """Evaluate a Q-filter on problem (29) independently of how it was designed.
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+        The weights W_C and W_TD.
+    q_filter : control.TransferFunction, control.StateSpace or FilterCoefficients
+        The filter Q = M / N.
+    tolerance : float, optional
+        Relative width of the gamma bracket at which the iteration stops.
+    max_iterations : int, optional
+        Bound on the number of stacked-norm computations.
+
+    Returns
+    -------
+    Evaluation
+        ``gamma`` is certified: ||[gamma W_C (1 - Q); W_TD Q]||_inf <= 1 holds on
+        continuous frequency up to the relative accuracy of AB13DD (1e-10).
+
+    Raises
+    ------
+    InvalidStructureError
+        If Q is not a SISO continuous proper filter, or W_TD Q is improper (W_TD
+        grows faster than Q decays).
+
+    Notes
+    -----
+    See the module docstring for the bracketing iteration (Newton from above on the
+    convex function f(u), chord from below).  An unstable Q has infinite norms and
+    gamma = 0.
+
+    Examples
+    --------
+    >>> import control
+    >>> from qconvex import InnerLoopProblem, evaluate
+    >>> s = control.tf('s')
+    >>> problem = InnerLoopProblem(1 / s, 0.5 * s / (s + 100))
+    >>> result = evaluate(problem, 10 / (s + 10))
+    >>> round(result.robustness_norm, 6)
+    0.045455
+    """
+    coefficients = as_filter_coefficients(q_filter)
+    n, k, q = coefficients.order, coefficients.relative_degree, coefficients.internal_model_order
+    if problem.robustness.excess > k:
+        raise InvalidStructureError(
+            f"W_TD grows like s^{problem.robustness.excess} but the Q-filter has relative "
+            f"degree {k}: W_TD Q is improper and ||W_TD Q||_inf is infinite"
+        )
+    poles = coefficients.poles()
+    abscissa = float(np.max(poles.real))
+    stable = bool(abscissa < 0.0)
+    found = dict(order=n, relative_degree=k, internal_model_order=q)
+    if not stable:
+        return Evaluation(
+            gamma=0.0, gamma_upper=0.0, robustness_norm=math.inf,
+            robustness_peak_frequency=None, performance_norm=math.inf,
+            performance_peak_frequency=None, binding_frequency=None,
+            sensitivity_peak=math.inf, q_peak=math.inf, stable=False,
+            spectral_abscissa=abscissa, feasible=False, exact=not problem.is_frequency_data,
+            message=f"Q is unstable (pole with real part {abscissa:.6g})", **found,
+        )
+    if problem.is_frequency_data:
+        return _evaluate_on_data(problem, coefficients, abscissa, found)
+
+    j0 = _sensitivity_zeros(coefficients)
+    performance_weight = problem.performance
+    robustness_weight = problem.robustness
+    assert isinstance(performance_weight, RationalWeight)
+    assert isinstance(robustness_weight, RationalWeight)
+    w0 = coefficients.frequency_scale
+    q_norm = hinf_norm(coefficients.q_realization(w0)).value
+    sensitivity_norm = hinf_norm(coefficients.sensitivity_realization(w0, 0)).value
+
+    extra = max(robustness_weight.excess, 0)
+    robustness_row = series([
+        robustness_weight.realization(w0, extra_poles=extra),
+        coefficients.q_realization(w0, numerator_factor=_binomial_row(extra)),
+    ])
+    robustness = hinf_norm(robustness_row)
+    robustness_peak = robustness.peak_frequency * w0
+    r = performance_weight.integrators
+    common = dict(
+        robustness_norm=robustness.value, robustness_peak_frequency=robustness_peak,
+        sensitivity_peak=sensitivity_norm, q_peak=q_norm, stable=True,
+        spectral_abscissa=abscissa, exact=True, **found,
+    )
+    if r > j0:
+        return Evaluation(
+            gamma=0.0, gamma_upper=0.0, performance_norm=math.inf,
+            performance_peak_frequency=0.0, binding_frequency=0.0, feasible=False,
+            message=(f"W_C has {r} integrators but 1 - Q has only {j0} zeros at s = 0: "
+                     "W_C (1 - Q) is unbounded"),
+            **common,
+        )
+    performance_row = series([
+        performance_weight.realization(w0),
+        coefficients.sensitivity_realization(w0, -r),
+    ])
+    performance = hinf_norm(performance_row)
+    performance_peak = performance.peak_frequency * w0
+    if robustness.value >= 1.0:
+        return Evaluation(
+            gamma=0.0, gamma_upper=0.0, performance_norm=performance.value,
+            performance_peak_frequency=performance_peak, binding_frequency=robustness_peak,
+            feasible=False,
+            message=f"||W_TD Q||_inf = {robustness.value:.6g} >= 1: no gamma satisfies (29)",
+            **common,
+        )
+    lower, upper, binding = _gamma_bracket(
+        problem, coefficients, performance_row, robustness_row, w0,
+        performance.value, performance.peak_frequency, robustness.value,
+        tolerance, max_iterations,
+    )
+    message = "" if upper - lower <= tolerance * upper else (
+        f"gamma bracket [{lower:.6g}, {upper:.6g}] did not close in {max_iterations} steps"
+    )
+    return Evaluation(
+        gamma=lower, gamma_upper=upper, performance_norm=performance.value,
+        performance_peak_frequency=performance_peak, binding_frequency=binding,
+        feasible=lower > 0.0, message=message, **common,
+    )
+
+
+def _binomial_row(power: int) -> NDArray[np.float64]:
+    """Ascending coefficients of (s + 1)^power."""
+    return np.array([math.comb(power, i) for i in range(power + 1)], dtype=float)
+
+
+def _row_values(
+    problem: InnerLoopProblem,
+    coefficients: FilterCoefficients,
+    performance_row: Realization,
+    robustness_row: Realization,
+    w0: float,
+    frequency_scaled: float,
+) -> tuple[float, float]:
+    """|A(jw)| and |B(jw)| at a scaled frequency (w = inf uses the feedthrough)."""
+    if math.isinf(frequency_scaled):
+        return float(abs(performance_row.d[0, 0])), float(abs(robustness_row.d[0, 0]))
+    omega = np.array([frequency_scaled * w0])
+    a, b = stacked_responses(problem, coefficients, omega)
+    return float(abs(a[0])), float(abs(b[0]))
+
+
+def _gamma_bracket(
+    problem: InnerLoopProblem,
+    coefficients: FilterCoefficients,
+    performance_row: Realization,
+    robustness_row: Realization,
+    w0: float,
+    performance_norm: float,
+    performance_peak_scaled: float,
+    robustness_norm: float,
+    tolerance: float,
+    max_iterations: int,
+) -> tuple[float, float, float]:
+    """Bracket u* = gamma*^2 by Newton steps from above and chords from below.
+
+    Returns (gamma_lower, gamma_upper, binding frequency in rad/s).
+    """
+    f0 = robustness_norm**2
+    _, b = _row_values(problem, coefficients, performance_row, robustness_row, w0,
+                       performance_peak_scaled)
+    u_upper = (1.0 - b**2) / performance_norm**2
+    u_lower = 0.0
+    binding = performance_peak_scaled
+    # AB13DD's norm is accurate to a relative NORM_TOLERANCE; inflate f(u) by that
+    # much before using it in the (certified) chord bound.
+    inflate = (1.0 + 2.0 * NORM_TOLERANCE) ** 2
+    for _ in range(max_iterations):
+        stacked = stack_outputs([performance_row.scale_outputs([math.sqrt(u_upper)]), robustness_row])
+        result = hinf_norm(stacked)
+        f = result.value**2 * inflate
+        if f <= 1.0:
+            u_lower = u_upper
+        else:
+            u_lower = max(u_lower, u_upper * (1.0 - f0) / (f - f0))
+        if u_upper - u_lower <= 2.0 * tolerance * u_upper:
+            break
+        a, b = _row_values(problem, coefficients, performance_row, robustness_row, w0,
+                           result.peak_frequency)
+        candidate = (1.0 - b**2) / a**2 if a > 0 else math.inf
+        if not candidate < u_upper:
+            break  # the peak frequency gave no better upper bound: report the bracket
+        u_upper = candidate
+        binding = result.peak_frequency
+    return math.sqrt(u_lower), math.sqrt(u_upper), binding * w0
+
+
+def _evaluate_on_data(
+    problem: InnerLoopProblem,
+    coefficients: FilterCoefficients,
+    abscissa: float,
+    found: dict,
+) -> Evaluation:
+    """Evaluation at the data frequencies of frequency-response weights."""
+    omega = problem.data_frequencies()
+    performance, robustness = stacked_responses(problem, coefficients, omega)
+    a, b = np.abs(performance), np.abs(robustness)
+    gamma, index = _grid_gamma(a, b)
+    q_values = np.abs(coefficients.response(omega))
+    s_values = np.abs(coefficients.sensitivity_response(omega))
+    feasible = gamma > 0.0
+    return Evaluation(
+        gamma=gamma, gamma_upper=gamma,
+        robustness_norm=float(b.max()), robustness_peak_frequency=float(omega[np.argmax(b)]),
+        performance_norm=float(a.max()), performance_peak_frequency=float(omega[np.argmax(a)]),
+        binding_frequency=float(omega[index]), sensitivity_peak=float(s_values.max()),
+        q_peak=float(q_values.max()), stable=True, spectral_abscissa=abscissa,
+        feasible=feasible, exact=False,
+        message=("evaluated only at the weights' data frequencies"
+                 + ("" if feasible else "; |W_TD Q| >= 1 at a data frequency")),
+        **found,
+    )

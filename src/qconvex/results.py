@@ -1,0 +1,255 @@
+"""Result types shared by every design route: status, statistics, bracket, Design.
+
+A :class:`Design` is what :func:`qconvex.design` returns, whatever the method: the
+Q-filter as a python-control ``TransferFunction``, its independent
+:class:`~qconvex.evaluation.Evaluation` (``design.gamma`` is the evaluator's
+verified figure, never the optimiser's own), the optimiser's claimed gamma, the
+bracket on the method's optimum, solver statistics and route-specific details.
+Designs print as short tables, plot, and serialise to JSON and back
+(:mod:`qconvex.serialization`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from enum import Enum
+from typing import TYPE_CHECKING, Any
+
+import control
+
+from .evaluation import Evaluation
+from .qfilter import FilterCoefficients, as_filter_coefficients
+from .structure import Structure
+
+if TYPE_CHECKING:  # pragma: no cover
+    import matplotlib.figure
+
+    from .problem import InnerLoopProblem
+
+__all__ = ["Status", "GammaBracket", "SolverStatistics", "RouteDetails", "Design"]
+
+
+class Status(str, Enum):
+    """How a search ended."""
+
+    #: The search met its tolerance.
+    CONVERGED = "converged"
+    #: The iteration limit stopped the search; the best verified result is returned.
+    ITERATION_LIMIT = "iteration_limit"
+    #: The time limit stopped the search; the best verified result is returned.
+    TIME_LIMIT = "time_limit"
+    #: The solver could not make progress (inaccurate or stalled solves).
+    STALLED = "stalled"
+    #: No filter of the structure meets the robustness bound.
+    INFEASIBLE = "infeasible"
+    #: The solver failed outright.
+    SOLVER_FAILED = "solver_failed"
+
+
+@dataclass(frozen=True)
+class GammaBracket:
+    """What is known about the optimal gamma of a method's search.
+
+    Attributes
+    ----------
+    lower : float
+        A gamma achieved by a verified filter.
+    upper : float or None
+        An upper bound on the method's optimum (for example the gridded gamma of the
+        last infeasible step), or None when the method gives none.
+    """
+
+    lower: float
+    upper: float | None = None
+
+    @property
+    def relative_gap(self) -> float | None:
+        """(upper - lower) / upper, or None without an upper bound."""
+        if self.upper is None or self.upper == 0:
+            return None
+        return (self.upper - self.lower) / self.upper
+
+    def __str__(self) -> str:
+        upper = "unknown" if self.upper is None else f"{self.upper:.6g}"
+        return f"[{self.lower:.6g}, {upper}]"
+
+
+@dataclass(frozen=True)
+class SolverStatistics:
+    """Cost and outcome of a search.
+
+    Attributes
+    ----------
+    wall_time : float
+        Seconds spent in the route, verification excluded.
+    n_solves : int
+        Number of inner solves (convex programs, Riccati syntheses, or filter
+        evaluations for the classical tuning).
+    n_iterations : int
+        Number of outer iterations (gamma steps, scan points, pole updates).
+    status : Status
+        How the search ended.
+    message : str
+        Details on the status.
+    """
+
+    wall_time: float
+    n_solves: int
+    n_iterations: int
+    status: Status
+    message: str = ""
+
+
+@dataclass(frozen=True)
+class RouteDetails:
+    """Base class of the route-specific details stored in a Design."""
+
+    def rows(self) -> list[tuple[str, str]]:
+        """(name, value) rows for :meth:`Design.summary`."""
+        rows = []
+        for item in fields(self):
+            value = getattr(self, item.name)
+            if isinstance(value, tuple) and len(value) > 6:
+                continue  # long paths go to plots and JSON, not the summary
+            rows.append((item.name.replace("_", " "), _format(value)))
+        return rows
+
+
+def _format(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    if isinstance(value, tuple):
+        return "(" + ", ".join(_format(v) for v in value) + ")"
+    if isinstance(value, complex):
+        return f"{value:.4g}"
+    return str(value)
+
+
+@dataclass(frozen=True, repr=False)
+class Design:
+    """A designed Q-filter with its verified performance.
+
+    Attributes
+    ----------
+    method : str
+        The route that produced it (``"binomial"``, ``"butterworth"``, ...).
+    structure : Structure
+        The requested Omega(n, k, q).
+    q_filter : control.TransferFunction
+        Q = M / N with a_i = b_i exactly for i <= q and relative degree exactly k.
+    evaluation : Evaluation
+        Independent evaluation on continuous frequency (:func:`qconvex.evaluate`).
+    statistics : SolverStatistics
+        Time, number of solves, status.
+    bracket : GammaBracket
+        What the route knows about its own optimum.
+    claimed_gamma : float or None
+        The optimiser's own figure (gridded or Riccati gamma) before verification.
+    details : RouteDetails
+        Route-specific information (bandwidth, grid size, gamma path, ...).
+    problem : InnerLoopProblem
+        The problem it was designed for.
+    """
+
+    method: str
+    structure: Structure
+    q_filter: control.TransferFunction
+    evaluation: Evaluation
+    statistics: SolverStatistics
+    bracket: GammaBracket
+    claimed_gamma: float | None
+    details: RouteDetails
+    problem: "InnerLoopProblem" = field(compare=False)
+
+    @property
+    def gamma(self) -> float:
+        """The verified gamma of (29), from the independent evaluation."""
+        return self.evaluation.gamma
+
+    @property
+    def robustness_norm(self) -> float:
+        """||W_TD Q||_inf."""
+        return self.evaluation.robustness_norm
+
+    @property
+    def status(self) -> Status:
+        """The search status."""
+        return self.statistics.status
+
+    @property
+    def coefficients(self) -> FilterCoefficients:
+        """Ascending numerator and denominator coefficients (b_i, a_i of (2))."""
+        return as_filter_coefficients(self.q_filter)
+
+    @property
+    def sensitivity(self) -> control.TransferFunction:
+        """1 - Q = (N - M) / N, formed from the coefficients (exact zeros at s = 0)."""
+        return self.coefficients.sensitivity_transfer_function()
+
+    @property
+    def q_state_space(self) -> control.StateSpace:
+        """Q as a python-control StateSpace."""
+        return control.ss(self.q_filter)
+
+    def summary(self) -> str:
+        """A short table: method, structure, verified gamma, norms, solver statistics."""
+        claimed = "-" if self.claimed_gamma is None else f"{self.claimed_gamma:.6g}"
+        rows = [
+            ("method", self.method),
+            ("structure", str(self.structure)),
+            ("gamma (verified)", f"{self.gamma:.6g}"),
+            ("gamma (claimed by solver)", claimed),
+            ("bracket", str(self.bracket)),
+            ("||W_TD Q||_inf", f"{self.robustness_norm:.6g}"),
+            ("status", self.statistics.status.value),
+            ("time", f"{self.statistics.wall_time:.3g} s"),
+            ("solves / iterations", f"{self.statistics.n_solves} / {self.statistics.n_iterations}"),
+        ]
+        rows += self.details.rows()
+        if self.statistics.message:
+            rows.append(("message", self.statistics.message))
+        width = max(len(name) for name, _ in rows)
+        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+    def __repr__(self) -> str:
+        return (f"Design(method={self.method!r}, structure={self.structure}, "
+                f"gamma={self.gamma:.6g}, status={self.statistics.status.value!r})")
+
+    def __str__(self) -> str:
+        return self.summary()
+
+    def to_dict(self) -> dict:
+        """A JSON-ready dict (see :func:`qconvex.serialization.design_to_dict`)."""
+        from .serialization import design_to_dict
+
+        return design_to_dict(self)
+
+    def to_json(self, path: str | None = None) -> str:
+        """The design as JSON text; also written to ``path`` when given."""
+        from .serialization import design_to_json
+
+        return design_to_json(self, path)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "Design":
+        """Rebuild a Design from :meth:`to_dict` output (bit-exact coefficients)."""
+        from .serialization import design_from_dict
+
+        return design_from_dict(data)
+
+    def plot(self, ax: Any = None, frequencies: Any = None) -> "matplotlib.figure.Figure":
+        """Bode magnitude of |Q| and |1 - Q| against their bounds (dashed).
+
+        See :func:`qconvex.plotting.plot_designs`.
+        """
+        from .plotting import plot_designs
+
+        return plot_designs([self], ax=ax, frequencies=frequencies)
+
+
+def finite_or_none(value: float | None) -> float | None:
+    """``value`` if finite, else None (used for optional bounds)."""
+    if value is None or not math.isfinite(value):
+        return None
+    return float(value)

@@ -1,0 +1,1 @@
+"""Design routes: one small class per method, all behind :func:`qconvex.design`."""

@@ -1,0 +1,75 @@
+"""The route interface every design method implements.
+
+A route is a small frozen dataclass: its fields are the method's settings (with
+their defaults defined once, here or in the route), and :meth:`Route.solve` takes
+the data (problem and structure) and returns a :class:`RouteOutcome`.  Verification
+is *not* a route's job: :func:`qconvex.design` evaluates every outcome with the
+independent evaluator, checks the structure and builds the :class:`Design`.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import ClassVar
+
+from ..limits import Deadline
+from ..problem import InnerLoopProblem
+from ..qfilter import FilterCoefficients
+from ..results import RouteDetails, Status
+from ..structure import Structure
+
+__all__ = ["Route", "RouteOutcome"]
+
+
+@dataclass(frozen=True)
+class RouteOutcome:
+    """What a route found, before independent verification.
+
+    Attributes
+    ----------
+    filter : FilterCoefficients
+        The best filter found (the one to verify and return).
+    claimed_gamma : float or None
+        The route's own figure for it (gridded gamma, Riccati gamma), if any.
+    upper_bound : float or None
+        An upper bound on the route's optimum, if the route knows one.
+    n_solves, n_iterations : int
+        Work done.
+    status : Status
+        How the search ended.
+    message : str
+        Details on the status.
+    details : RouteDetails
+        Route-specific record.
+    """
+
+    filter: FilterCoefficients
+    claimed_gamma: float | None
+    upper_bound: float | None
+    n_solves: int
+    n_iterations: int
+    status: Status
+    message: str
+    details: RouteDetails
+
+
+@dataclass(frozen=True)
+class Route(abc.ABC):
+    """A design method for problem (29) (subclass and register in qconvex.design).
+
+    Attributes
+    ----------
+    name : str
+        The ``method=`` string.
+    honours_order : bool
+        Whether the returned filter has exactly the requested order n (the
+        full-order H-infinity route does not; it honours k and q only).
+    """
+
+    name: ClassVar[str]
+    honours_order: ClassVar[bool] = True
+
+    @abc.abstractmethod
+    def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
+        """Search for the best filter of ``structure`` on ``problem`` within ``deadline``."""
