@@ -179,12 +179,22 @@ def _unit_crossings(weight: Weight) -> list[float]:
     with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
         level = np.log(np.abs(weight.response(grid)))
     finite = np.isfinite(level)
+
+    def log_gain(x: float) -> float:
+        return float(np.log(np.abs(weight.response(np.array([np.exp(x)]))[0])))
+
+    # A crossover on a grid point (makeweight/integral_weight put it on round
+    # frequencies, and the grid holds every power of ten) gives a level of exactly
+    # 0 or a rounding-sized value of either sign there: classify 0 as "not above",
+    # and take the endpoint when rounding leaves no sign change for brentq.
+    above = level > 0.0
     crossings: list[float] = []
-    for index in np.flatnonzero(finite[:-1] & finite[1:] & (np.sign(level[:-1]) * np.sign(level[1:]) < 0)):
+    for index in np.flatnonzero(finite[:-1] & finite[1:] & (above[:-1] != above[1:])):
         lo, hi = np.log(grid[index]), np.log(grid[index + 1])
-        root = scipy.optimize.brentq(
-            lambda x: float(np.log(np.abs(weight.response(np.array([np.exp(x)]))[0]))),
-            lo, hi, xtol=1e-12,
-        )
+        f_lo, f_hi = log_gain(lo), log_gain(hi)
+        if f_lo == 0.0 or f_hi == 0.0 or np.sign(f_lo) == np.sign(f_hi):
+            crossings.append(float(grid[index] if abs(f_lo) <= abs(f_hi) else grid[index + 1]))
+            continue
+        root = scipy.optimize.brentq(log_gain, lo, hi, xtol=1e-12)
         crossings.append(float(np.exp(root)))
     return crossings
