@@ -21,7 +21,6 @@ from typing import Sequence
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 from numpy.typing import ArrayLike, NDArray
 
 from . import polynomial
@@ -133,18 +132,97 @@ def zpk_cascade(zeros: ArrayLike, poles: ArrayLike, gain: float) -> Realization:
     Returns
     -------
     Realization
-        SISO realisation, one balanced companion block per second-order section
-        (pairing by :func:`scipy.signal.zpk2sos` with ``analog=True``).
+        SISO realisation, one balanced companion block per first- or second-order
+        section (see :func:`_pair_sections`).
+
+    Raises
+    ------
+    ValueError
+        If there are more zeros than poles, or the values are not closed under
+        conjugation.
     """
-    z = np.asarray(zeros, dtype=complex)
-    p = np.asarray(poles, dtype=complex)
+    z = np.asarray(zeros, dtype=complex).ravel()
+    p = np.asarray(poles, dtype=complex).ravel()
     if z.size > p.size:
         raise ValueError(f"improper: {z.size} zeros but only {p.size} poles")
     if p.size == 0:
         return Realization(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[float(gain)]]))
-    sections = scipy.signal.zpk2sos(z, p, float(gain), pairing="minimal", analog=True)
-    blocks = [companion(row[2::-1], row[5:2:-1]) for row in sections]
+    sections = _pair_sections(z, p)
+    blocks = [companion(numerator, denominator) for numerator, denominator in sections]
+    blocks[0] = blocks[0].scale_outputs([float(gain)])
     return series(blocks)
+
+
+def _conjugate_groups(values: NDArray[np.complex128]) -> tuple[list[NDArray], NDArray]:
+    """Split roots into conjugate pairs (upper-half-plane member) and real roots."""
+    upper = values[values.imag > 0]
+    lower = list(values[values.imag < 0])
+    if upper.size != len(lower):
+        raise ValueError(f"roots are not closed under conjugation: {values}")
+    pairs = []
+    for root in upper:
+        index = int(np.argmin([abs(root - np.conj(other)) for other in lower]))
+        partner = lower.pop(index)
+        pairs.append(np.array([root, partner]))
+    real = np.sort(values[values.imag == 0].real)
+    return pairs, real
+
+
+def _from_roots(roots: Sequence[complex]) -> NDArray[np.float64]:
+    """Ascending real coefficients of the monic polynomial with these roots."""
+    if len(roots) == 2 and roots[0].imag != 0:
+        root = 0.5 * (roots[0] + np.conj(roots[1]))  # exactly conjugate pair
+        return np.array([abs(root) ** 2, -2.0 * root.real, 1.0])
+    return np.real(np.poly(np.asarray(roots, dtype=complex)))[::-1].copy()
+
+
+def _pair_sections(
+    zeros: NDArray[np.complex128], poles: NDArray[np.complex128]
+) -> list[tuple[NDArray[np.float64], NDArray[np.float64]]]:
+    """Monic first/second-order sections (numerator, denominator), ascending.
+
+    Pole sections are the conjugate pairs and the real poles taken two by two in
+    sorted order (at most one first-order section).  Zeros are placed smallest
+    magnitude first, each in the section with room whose poles are nearest; a
+    conjugate zero pair needs a second-order section without zeros, and a real zero
+    takes such a section only while enough of them are left for the pairs still to
+    place (there are enough since #zeros <= #poles).  Smallest-first matters: the
+    zeros at s = 0 that the evaluator hands to W_C must meet the slow poles of a
+    regularised integral weight (8) in one section, otherwise a section with a huge
+    low-frequency gain is followed by one whose exact zeros at s = 0 a biproper
+    companion form cannot keep (measured: relative error 1 in W_C (1 - Q) with
+    zeros {-1, -1} and poles {-1e-4, -1e-4, -10, -10}).  scipy.signal.zpk2sos(...,
+    analog=True) is not used: it raised IndexError for some admissible weights,
+    e.g. zeros {-1, -0.2 +- 2j} with poles {-0.1, -300, -1 +- 10j}.
+    """
+    pole_pairs, real_poles = _conjugate_groups(poles)
+    groups: list[list[complex]] = [list(pair) for pair in pole_pairs]
+    groups += [list(real_poles[i:i + 2].astype(complex)) for i in range(0, real_poles.size, 2)]
+    assigned: list[list[complex]] = [[] for _ in groups]
+
+    def distance(zero: complex, index: int) -> float:
+        return min(abs(zero - pole) for pole in groups[index])
+
+    def fresh_second_order() -> list[int]:
+        return [i for i, group in enumerate(groups) if len(group) == 2 and not assigned[i]]
+
+    zero_pairs, real_zeros = _conjugate_groups(zeros)
+    items = [(abs(pair[0]), list(pair)) for pair in zero_pairs]
+    items += [(abs(zero), [complex(zero)]) for zero in real_zeros]
+    pairs_left = len(zero_pairs)
+    for _, item in sorted(items, key=lambda entry: entry[0]):
+        fresh = fresh_second_order()
+        if len(item) == 2:
+            options = fresh
+            pairs_left -= 1
+        else:
+            spare = len(fresh) > pairs_left
+            options = [i for i, group in enumerate(groups)
+                       if len(assigned[i]) < len(group) and (assigned[i] or len(group) == 1 or spare)]
+        best = min(options, key=lambda i: distance(item[0], i))
+        assigned[best] += item
+    return [(_from_roots(assigned[i]) if assigned[i] else np.ones(1), _from_roots(groups[i]))
+            for i in range(len(groups))]
 
 
 def series(blocks: Sequence[Realization]) -> Realization:
