@@ -46,7 +46,8 @@ from .errors import InvalidStructureError
 from .norms import NORM_TOLERANCE, hinf_norm
 from .problem import InnerLoopProblem
 from .qfilter import FilterCoefficients, as_filter_coefficients
-from .realization import Realization, series, stack_outputs
+from . import polynomial
+from .realization import Realization, companion, series, stack_outputs, zpk_cascade
 from .structure import Structure
 from .weights import RationalWeight
 
@@ -311,10 +312,7 @@ def evaluate(
                      "W_C (1 - Q) is unbounded"),
             **common,
         )
-    performance_row = series([
-        performance_weight.realization(w0),
-        coefficients.sensitivity_realization(w0, -r),
-    ])
+    performance_row = _performance_realization(performance_weight, coefficients, w0, j0)
     performance = hinf_norm(performance_row)
     performance_peak = performance.peak_frequency * w0
     if robustness.value >= 1.0:
@@ -338,6 +336,33 @@ def evaluate(
         performance_peak_frequency=performance_peak, binding_frequency=binding,
         feasible=lower > 0.0, message=message, **common,
     )
+
+
+def _performance_realization(
+    weight: RationalWeight, coefficients: FilterCoefficients, w0: float, j0: int
+) -> Realization:
+    """Realisation in s' = s / w0 of W_C (1 - Q), with 1 - Q = s^j0 R(s) / N(s).
+
+    The j0 zeros of 1 - Q at s = 0 are handed to the weight, W_C(s) s^j0 (its r
+    integrators cancelled exactly), and the cascade pairs them with the weight's
+    slowest poles; the filter part is the proper R / N.  Realising W_C alone and
+    multiplying by s^(j0 - r) R / N instead loses the weight's low-frequency gain:
+    for the regularised weight (8), (w_c / (s + lambda))^(q+1) with lambda small,
+    the poles at -lambda and the zeros at 0 sit in different blocks and the series
+    realisation was wrong by orders of magnitude (q = 2, lambda = 1e-3 w_c / 10^4).
+    When W_C s^j0 is improper (a biproper W_C with integrators) it gets e poles at
+    s' = -1 and R / N the factor (s' + 1)^e, as the W_TD Q row does.
+    """
+    r = weight.integrators
+    zeros = np.concatenate([weight.zeros / w0, np.zeros(j0 - r)])
+    extra = max(zeros.size - weight.poles.size, 0)
+    poles = np.concatenate([weight.poles / w0, -np.ones(extra)])
+    # W_C(w0 s') (w0 s')^j0 = gain w0^(nz + j0 - r - np) prod(s' - z/w0) s'^(j0 - r) / prod(s' - p/w0)
+    gain = weight.gain * w0 ** (weight.zeros.size + j0 - r - weight.poles.size)
+    reduced = polynomial.scale_variable(coefficients.sensitivity_numerator()[j0:], w0)
+    filter_part = companion(np.convolve(reduced, _binomial_row(extra)),
+                            polynomial.scale_variable(coefficients.denominator, w0))
+    return series([zpk_cascade(zeros, poles, gain), filter_part])
 
 
 def _binomial_row(power: int) -> NDArray[np.float64]:
