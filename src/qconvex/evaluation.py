@@ -208,7 +208,13 @@ def _grid_gamma(a: NDArray, b: NDArray) -> tuple[float, int]:
 
 def _sensitivity_zeros(coefficients: FilterCoefficients) -> int:
     difference = coefficients.sensitivity_numerator()
-    return int(np.flatnonzero(difference)[0])
+    nonzero = np.flatnonzero(difference)
+    if nonzero.size == 0:
+        raise InvalidStructureError(
+            "M = N: Q = 1 and 1 - Q is identically zero, so Q is not a DOB Q-filter "
+            "(it needs relative degree k >= 1)"
+        )
+    return int(nonzero[0])
 
 
 def evaluate(
