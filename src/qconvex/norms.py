@@ -13,10 +13,13 @@ a transfer function matrix", Systems & Control Letters 14 (1990) 287-293.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.optimize
 import slycot
+from numpy.typing import NDArray
 
 from .errors import SolverError
 from .realization import Realization
@@ -25,6 +28,18 @@ __all__ = ["NormResult", "hinf_norm", "NORM_TOLERANCE"]
 
 #: Relative accuracy asked of AB13DD for every norm in the library.
 NORM_TOLERANCE = 1e-10
+#: Relative margin above AB13DD's value at which :func:`hinf_norm` checks, with its
+#: own Hamiltonian, that no frequency has a larger gain.
+CHECK_MARGIN = 1e-7
+#: Hamiltonian eigenvalues with |Re| <= this * |eigenvalue| give candidate peak
+#: frequencies.  Loose on purpose: each candidate's gain is evaluated, not trusted,
+#: and near a flat peak the crossing pair is perturbed far off the axis (measured:
+#: |Re| / |eigenvalue| = 7e-3 at a level 1e-8 below the peak).
+NEAR_AXIS_TOLERANCE = 0.1
+#: Bound on the level-set (Bruinsma-Steinbuch) steps of the check.
+MAX_LEVEL_STEPS = 50
+#: Log-spaced sample frequencies per decade for the check's starting lower bound.
+SAMPLES_PER_DECADE = 8
 
 
 @dataclass(frozen=True)
@@ -63,6 +78,13 @@ def hinf_norm(system: Realization, tol: float = NORM_TOLERANCE) -> NormResult:
     ------
     SolverError
         If AB13DD reports a failure (for example no convergence of the QR algorithm).
+
+    Notes
+    -----
+    AB13DD's answer is checked and, where it falls short, raised to a gain that is
+    attained (:func:`_check_peak`): sampled gains, Hamiltonian level-set steps and
+    a final polish of the peak frequency.  The value returned is never below
+    AB13DD's.
     """
     n = system.n_states
     p, m = system.d.shape
@@ -83,6 +105,7 @@ def hinf_norm(system: Realization, tol: float = NORM_TOLERANCE) -> NormResult:
         ) from error
     value = float(value)
     frequency = abs(float(frequency))
+    value, frequency = _check_peak(system, value, frequency, tol)
     # AB13DD may report a finite frequency when the supremum is the limit at
     # infinite frequency (seen for s/(s+1): frequency 0).  Check the reported
     # frequency against the norm and fall back to infinity when D attains it.
@@ -92,6 +115,100 @@ def hinf_norm(system: Realization, tol: float = NORM_TOLERANCE) -> NormResult:
         if feedthrough >= value * (1.0 - 1e3 * tol):
             frequency = float("inf")
     return NormResult(value, frequency)
+
+
+def _check_peak(system: Realization, value: float, frequency: float, tol: float) -> tuple[float, float]:
+    """Guard against AB13DD stopping below the true peak; return the improved value.
+
+    Measured with slycot 0.7.1: for 1 - Q of the binomial filter in Omega(5, 3, 2)
+    (w_b = 30 rad/s) AB13DD returns sigma_max(D) = 1 although |1 - Q| peaks at 1.953
+    near 39 rad/s (python-control's linfnorm gives the same 1.0); for a stacked row
+    [gamma W_C (1 - Q); W_TD Q] with poles spread over six decades (D = 0) it
+    returned 1.4e-7 below the peak (1.5e-9 below when told JOBD = 'D').
+    This check only ever raises the value to a gain actually attained: it samples
+    the gain at the natural frequencies of A and on a log grid, then takes the
+    Hamiltonian of a level just above the value (its eigenvalues on the imaginary
+    axis are the frequencies where sigma_max(G(jw)) equals the level).  Near-axis
+    eigenvalues, with the midpoints between them, are candidate frequencies
+    (Bruinsma-Steinbuch steps); the search stops when none of them beats the value,
+    and the best frequency is polished by a bounded scalar search.
+    """
+    d_norm = float(np.linalg.svd(system.d, compute_uv=False)[0])
+    eigenvalues = np.linalg.eigvals(system.a)
+    magnitudes = np.abs(eigenvalues)
+    # A is stable, so no eigenvalue is zero; the band spans them with a decade to spare.
+    low, high = magnitudes.min() / 10.0, magnitudes.max() * 10.0
+    decades = max(math.log10(high / low), 1.0)
+    candidates = np.concatenate([
+        [0.0], magnitudes, np.abs(eigenvalues.imag),
+        np.logspace(math.log10(low), math.log10(high), int(SAMPLES_PER_DECADE * decades) + 2),
+    ])
+    gains = _gains(system, candidates)
+    best = int(np.argmax(gains))
+    if gains[best] > value:
+        value, frequency = float(gains[best]), float(candidates[best])
+    if d_norm > value:
+        value, frequency = d_norm, math.inf
+    # First a coarse level (well conditioned even when the value is sigma_max(D)),
+    # then the requested accuracy.
+    for margin in (CHECK_MARGIN, 2.0 * tol):
+        for _ in range(MAX_LEVEL_STEPS):
+            points = _level_candidates(system, value * (1.0 + margin))
+            if points.size == 0:
+                break
+            gains = _gains(system, points)
+            best = int(np.argmax(gains))
+            if not gains[best] > value:
+                break
+            value, frequency = float(gains[best]), float(points[best])
+    if 0.0 < frequency < math.inf:
+        # The Hamiltonian cannot resolve a flat peak to 1e-10: polish the value by a
+        # bounded search over one sample step on either side of the best frequency.
+        centre, width = math.log(frequency), math.log(10.0) / SAMPLES_PER_DECADE
+        result = scipy.optimize.minimize_scalar(
+            lambda x: -float(_gains(system, np.array([math.exp(x)]))[0]),
+            bounds=(centre - width, centre + width), method="bounded",
+            options={"xatol": tol},
+        )
+        if -result.fun > value:
+            value, frequency = float(-result.fun), float(math.exp(result.x))
+    return value, frequency
+
+
+def _level_candidates(system: Realization, level: float) -> NDArray[np.float64]:
+    """Frequencies where sigma_max(G(jw)) may equal ``level``, from the Hamiltonian.
+
+    Requires level > sigma_max(D).  With R = D^T D - level^2 I and
+    S = D D^T - level^2 I, jw is an eigenvalue of
+    [[A - B R^-1 D^T C, -level B R^-1 B^T], [level C^T S^-1 C, -A^T + C^T D R^-1 B^T]]
+    iff level is a singular value of G(jw) (A without imaginary eigenvalues).
+    Returns |Im| of the near-axis eigenvalues and the midpoints between them.
+    """
+    a, b, c, d = system.a, system.b, system.c, system.d
+    p, m = d.shape
+    r_inv = np.linalg.inv(d.T @ d - level**2 * np.eye(m))
+    s_inv = np.linalg.inv(d @ d.T - level**2 * np.eye(p))
+    hamiltonian = np.block([
+        [a - b @ r_inv @ d.T @ c, -level * b @ r_inv @ b.T],
+        [level * c.T @ s_inv @ c, -a.T + c.T @ d @ r_inv @ b.T],
+    ])
+    eigenvalues = np.linalg.eigvals(hamiltonian)
+    near = (np.abs(eigenvalues.real) <= NEAR_AXIS_TOLERANCE * np.abs(eigenvalues)) \
+        & (eigenvalues.imag > 0)
+    crossings = np.sort(eigenvalues.imag[near])
+    return np.concatenate([crossings, crossings * 0.5, crossings * 2.0,
+                           0.5 * (crossings[:-1] + crossings[1:]),
+                           np.sqrt(crossings[:-1] * crossings[1:])])
+
+
+def _gains(system: Realization, frequencies: NDArray[np.float64]) -> NDArray[np.float64]:
+    """sigma_max(G(jw)) at many frequencies (batched solves)."""
+    n = system.n_states
+    shifted = 1j * np.asarray(frequencies, dtype=float)[:, None, None] * np.eye(n) - system.a
+    with np.errstate(all="ignore"):
+        response = system.c @ np.linalg.solve(shifted, np.broadcast_to(system.b, (len(frequencies),) + system.b.shape)) + system.d
+    values = np.linalg.svd(response, compute_uv=False)[:, 0]
+    return np.where(np.isfinite(values), values, 0.0)
 
 
 def _gain(system: Realization, frequency: float) -> float:
