@@ -18,7 +18,7 @@ import time
 from types import MappingProxyType
 from typing import Mapping
 
-from .errors import InfeasibleError, InvalidStructureError
+from .errors import InfeasibleError, InvalidStructureError, SolverError, TimeLimitError
 from .evaluation import evaluate
 from .limits import Deadline, check_time_limit
 from .problem import InnerLoopProblem
@@ -33,6 +33,11 @@ __all__ = ["design", "ROUTES", "available_methods"]
 ROUTES: Mapping[str, type[Route]] = MappingProxyType({
     route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute)
 })
+
+
+#: Status recorded for a search error raised without one.
+_DEFAULT_STATUS = {InfeasibleError: Status.INFEASIBLE, TimeLimitError: Status.TIME_LIMIT,
+                   SolverError: Status.SOLVER_FAILED}
 
 
 def available_methods() -> tuple[str, ...]:
@@ -98,6 +103,9 @@ def design(
     InfeasibleError
         If no filter of the structure satisfies ||W_TD Q||_inf < 1 (carries the
         status and statistics).
+    TimeLimitError
+        If the time limit expired before the route found any verified candidate
+        (carries the status and statistics).
     TypeError, ValueError
         For unknown methods or options.
 
@@ -119,10 +127,12 @@ def design(
     start = time.perf_counter()
     try:
         outcome = route.solve(problem, structure, deadline)
-    except InfeasibleError as error:
+    except (InfeasibleError, TimeLimitError, SolverError) as error:
         if error.statistics is None:
             error.statistics = SolverStatistics(
-                time.perf_counter() - start, 0, 0, error.status or Status.INFEASIBLE, str(error)
+                time.perf_counter() - start, 0, 0, error.status or next(
+                    status for kind, status in _DEFAULT_STATUS.items() if isinstance(error, kind)),
+                str(error),
             )
         raise
     wall_time = time.perf_counter() - start

@@ -27,7 +27,7 @@ from typing import ClassVar
 import numpy as np
 import scipy.optimize
 
-from ..errors import InfeasibleError
+from ..errors import InfeasibleError, TimeLimitError
 from ..evaluation import evaluate
 from ..families import classical_filter
 from ..limits import Deadline, DeadlineExpired
@@ -123,7 +123,11 @@ class ClassicalRoute(Route):
         classical_filter(self.family, structure, 1.0)
         search = _BandwidthSearch(self.family, problem, structure, deadline, self.max_evaluations)
         if self.bandwidth is not None:
-            search.gamma(math.log(self.bandwidth))
+            try:
+                search.gamma(math.log(self.bandwidth))
+            except DeadlineExpired as stop:
+                raise TimeLimitError(f"the {self.family} filter was not evaluated: {stop}",
+                                     status=Status.TIME_LIMIT) from stop
             return search.outcome(self.bandwidth, (self.bandwidth, self.bandwidth), Status.CONVERGED,
                                   "fixed bandwidth, no search", iterations=1)
         status, message = Status.CONVERGED, ""
@@ -161,6 +165,13 @@ class ClassicalRoute(Route):
             status, message = Status.TIME_LIMIT, str(stop)
         except _EvaluationBudget:
             status, message = Status.ITERATION_LIMIT, f"max_evaluations={self.max_evaluations} reached"
+        if status is Status.TIME_LIMIT and (search.best_bandwidth is None or search.best_gamma <= 0.0):
+            # Out of time before any feasible point: unknown, not infeasible.
+            raise TimeLimitError(
+                f"the {self.family} search ran out of time after {search.count} evaluation(s) "
+                f"without a feasible bandwidth ({message}); raise time_limit",
+                status=status,
+            )
         if search.best_bandwidth is None or search.best_gamma <= 0.0:
             raise InfeasibleError(
                 f"the {self.family} search found no feasible bandwidth before stopping ({message})",
