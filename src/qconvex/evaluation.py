@@ -190,8 +190,21 @@ def stacked_responses(
 def gridded_gamma(problem: InnerLoopProblem, q_filter: object, omega: ArrayLike) -> float:
     """The gamma of (29) checked only at the given frequencies (an upper bound).
 
-    Returns min over the grid of sqrt(1 - |W_TD Q|^2) / |W_C (1 - Q)|, or 0 if
-    |W_TD Q| >= 1 at a grid point.
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+        The weights W_C and W_TD.
+    q_filter : control.TransferFunction or FilterCoefficients
+        The filter Q = M / N.
+    omega : array_like
+        Frequencies in rad/s (for frequency-data weights: data frequencies).
+
+    Returns
+    -------
+    float
+        min over the grid of sqrt(1 - |W_TD Q|^2) / |W_C (1 - Q)|, or 0 if
+        |W_TD Q| >= 1 at a grid point.  Every grid gives an upper bound on the
+        gamma that :func:`evaluate` certifies on continuous frequency.
     """
     performance, robustness = stacked_responses(problem, q_filter, omega)
     return _grid_gamma(np.abs(performance), np.abs(robustness))[0]

@@ -70,6 +70,26 @@ def family_poles(family: str, order: int, bandwidth: float) -> NDArray[np.comple
 def family_denominator(family: str, order: int, bandwidth: float) -> NDArray[np.float64]:
     """Ascending coefficients a_0..a_n of a family's denominator, with a_0 = 1.
 
+    Parameters
+    ----------
+    family : {"binomial", "butterworth", "bessel"}
+        The family.
+    order : int
+        n >= 1.
+    bandwidth : float
+        w_b > 0 in rad/s (binomial: 1 / tau; Butterworth and Bessel: -3 dB point
+        of 1 / N).
+
+    Returns
+    -------
+    ndarray
+        a_0, ..., a_n with a_0 = 1.
+
+    Raises
+    ------
+    ValueError
+        For an unknown family, n < 1 or a non-positive bandwidth.
+
     Notes
     -----
     The binomial coefficients are formed exactly as C(n, i) tau^i.  Butterworth and

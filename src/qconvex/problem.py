@@ -122,8 +122,16 @@ class InnerLoopProblem:
     def frequency_band(self, decades: float = 2.0) -> tuple[float, float]:
         """A band covering the characteristic frequencies with ``decades`` of margin.
 
-        For a problem without any characteristic frequency (constant weights), the
-        band is centred on 1 rad/s.
+        Parameters
+        ----------
+        decades : float, optional
+            Margin below the lowest and above the highest characteristic frequency.
+
+        Returns
+        -------
+        tuple of float
+            (low, high) in rad/s.  For a problem without any characteristic
+            frequency (constant weights), the band is centred on 1 rad/s.
         """
         corners = self.characteristic_frequencies()
         if corners.size == 0:
@@ -132,6 +140,11 @@ class InnerLoopProblem:
 
     def check_structure(self, structure: Structure) -> None:
         """Check that (29) is well posed for a structure, before any design.
+
+        Parameters
+        ----------
+        structure : Structure
+            The Omega(n, k, q) to be designed.
 
         Raises
         ------

@@ -85,7 +85,13 @@ class FilterCoefficients:
         return Structure(self.order, k, q)
 
     def has_structure(self, structure: Structure) -> bool:
-        """True when n and k match exactly and a_i = b_i for every i <= q."""
+        """True when n and k match exactly and a_i = b_i for every i <= q.
+
+        Parameters
+        ----------
+        structure : Structure
+            The Omega(n, k, q) to test against.
+        """
         return (
             self.order == structure.order
             and self.relative_degree == structure.relative_degree
@@ -115,7 +121,13 @@ class FilterCoefficients:
         return difference
 
     def response(self, omega: ArrayLike) -> NDArray[np.complex128]:
-        """Q(jw), evaluated in the scaled variable."""
+        """Q(jw), evaluated in the scaled variable.
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies in rad/s.
+        """
         w0 = self.frequency_scale
         x = 1j * np.asarray(omega, dtype=float) / w0
         num = polynomial.evaluate(polynomial.scale_variable(self.numerator, w0), x)
@@ -150,15 +162,29 @@ class FilterCoefficients:
         return value
 
     def q_realization(self, w0: float, numerator_factor: ArrayLike = (1.0,)) -> Realization:
-        """Realisation in s' = s / w0 of numerator_factor(s') M(w0 s') / N(w0 s')."""
+        """Realisation in s' = s / w0 of numerator_factor(s') M(w0 s') / N(w0 s').
+
+        Parameters
+        ----------
+        w0 : float
+            Frequency scale of the variable s' = s / w0.
+        numerator_factor : array_like, optional
+            Ascending coefficients of a polynomial in s' multiplying M (used for
+            (s' + 1)^e when an improper W_TD is made proper).
+        """
         num = np.convolve(polynomial.scale_variable(self.numerator, w0), numerator_factor)
         return companion(num, polynomial.scale_variable(self.denominator, w0))
 
     def sensitivity_realization(self, w0: float, origin_power: int) -> Realization:
         """Realisation in s' of s'^(j0 + origin_power) R(s') / N(s'), 1 - Q = s^j0 R / N.
 
-        ``origin_power`` (<= 0) removes integrators of the weight exactly; the
-        caller checks that j0 + origin_power >= 0.
+        Parameters
+        ----------
+        w0 : float
+            Frequency scale of the variable s' = s / w0.
+        origin_power : int
+            A power (<= 0) of s applied exactly: it removes integrators of the
+            weight; the caller checks that j0 + origin_power >= 0.
         """
         difference = self.sensitivity_numerator()
         j0 = polynomial.origin_multiplicity(difference)

@@ -226,20 +226,39 @@ class Design:
         return design_to_dict(self)
 
     def to_json(self, path: str | None = None) -> str:
-        """The design as JSON text; also written to ``path`` when given."""
+        """The design as JSON text; also written to ``path`` when given.
+
+        Parameters
+        ----------
+        path : str, optional
+            File to write the text to (with a final newline).
+        """
         from .serialization import design_to_json
 
         return design_to_json(self, path)
 
     @classmethod
     def from_dict(cls, data: dict) -> "Design":
-        """Rebuild a Design from :meth:`to_dict` output (bit-exact coefficients)."""
+        """Rebuild a Design from :meth:`to_dict` output (bit-exact coefficients).
+
+        Parameters
+        ----------
+        data : dict
+            The dict from :meth:`to_dict`.
+        """
         from .serialization import design_from_dict
 
         return design_from_dict(data)
 
     def plot(self, ax: Any = None, frequencies: Any = None) -> "matplotlib.figure.Figure":
         """Bode magnitude of |Q| and |1 - Q| against their bounds (dashed).
+
+        Parameters
+        ----------
+        ax : pair of matplotlib Axes, optional
+            Axes for |Q| and |1 - Q|; a new figure is made when omitted.
+        frequencies : array_like, optional
+            Frequencies in rad/s.
 
         See :func:`qconvex.plotting.plot_designs`.
         """

@@ -140,6 +140,17 @@ def design_to_json(design: Design, path: str | None = None) -> str:
 def design_from_dict(data: dict) -> Design:
     """Rebuild a :class:`Design` from :func:`design_to_dict` output.
 
+    Parameters
+    ----------
+    data : dict
+        The dict written by :func:`design_to_dict` (or parsed from its JSON).
+
+    Returns
+    -------
+    Design
+        With bit-identical filter coefficients; the evaluation, statistics and
+        details are restored as stored (not recomputed).
+
     Raises
     ------
     ValueError
@@ -177,5 +188,21 @@ def design_from_dict(data: dict) -> Design:
 
 
 def design_from_json(text: str) -> Design:
-    """Rebuild a design from JSON text."""
+    """Rebuild a design from JSON text.
+
+    Parameters
+    ----------
+    text : str
+        JSON text written by :func:`design_to_json` (or ``Design.to_json``).
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    ValueError
+        If the text is not JSON (``json.JSONDecodeError``) or not a qconvex design
+        of a known format version.
+    """
     return design_from_dict(json.loads(text))

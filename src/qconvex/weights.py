@@ -317,7 +317,7 @@ def makeweight(
     Examples
     --------
     >>> W = makeweight(0.01, 100.0, 10.0)
-    >>> round(abs(W(100j)), 12)
+    >>> print(round(abs(W(100j)), 12))
     1.0
     """
     values = {"dc_gain": dc_gain, "crossover_frequency": crossover_frequency,
@@ -379,7 +379,7 @@ def integral_weight(
     Examples
     --------
     >>> W = integral_weight(1, crossover_frequency=10.0)
-    >>> round(abs(W(10j)), 12)
+    >>> print(round(abs(W(10j)), 12))
     1.0
     """
     q = internal_model_order
