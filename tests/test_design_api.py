@@ -192,3 +192,83 @@ def test_error_classes_subclass_the_builtins() -> None:
         assert issubclass(cls, qconvex.QconvexError)
     error = qconvex.SolverError("boom", status=Status.SOLVER_FAILED)
     assert error.status is Status.SOLVER_FAILED and error.bracket is None and error.statistics is None
+
+
+# ------------------------------------------------- design() verifies what routes return
+
+
+from dataclasses import dataclass  # noqa: E402
+from types import MappingProxyType  # noqa: E402
+from typing import ClassVar  # noqa: E402
+
+import importlib  # noqa: E402
+from qconvex import SolverError, make_q_filter  # noqa: E402
+from qconvex.qfilter import FilterCoefficients  # noqa: E402
+from qconvex.results import RouteDetails  # noqa: E402
+from qconvex.routes.base import Route, RouteOutcome  # noqa: E402
+
+# ``import qconvex.design as m`` gives the design() function (the package re-exports
+# it under the module's name), so fetch the module itself.
+design_module = importlib.import_module("qconvex.design")
+
+
+@dataclass(frozen=True)
+class _FakeRoute(Route):
+    """A route returning a fixed (possibly wrong) filter, to test design()'s checks."""
+
+    name: ClassVar[str] = "fake"
+    kind: str = "wrong_q"
+    time_limit: float | None = None
+
+    def solve(self, problem, structure, deadline) -> RouteOutcome:
+        if self.kind == "solver_error":
+            raise SolverError("the fake solver failed")
+        if self.kind == "wrong_q":  # a_1 != b_1 although q = 1 is requested
+            f = FilterCoefficients(np.array([1.0, 0.29]), np.array([1.0, 0.3, 0.03, 0.001]))
+        elif self.kind == "wrong_k":
+            f = make_q_filter(np.array([1.0, 0.3, 0.03, 0.001]), [0.01], Structure(3, 1, 1))
+        else:  # "unstable": right structure, pole in the right half plane
+            f = make_q_filter(np.array([1.0, -0.3, 0.03]), [], Structure(2, 2, 0))
+        return RouteOutcome(f, claimed_gamma=123.0, upper_bound=None, n_solves=1, n_iterations=1,
+                            status=Status.CONVERGED, message="", details=RouteDetails())
+
+
+@pytest.fixture()
+def fake_route(monkeypatch):
+    monkeypatch.setattr(design_module, "ROUTES", MappingProxyType({**design_module.ROUTES, "fake": _FakeRoute}))
+
+
+@pytest.mark.parametrize(
+    ("kind", "structure", "match"),
+    [
+        ("wrong_q", Structure(3, 2, 1), r"method 'fake' returned a filter outside Omega\(n=3, k=2, q=1\): "
+                                        r"a_i = b_i holds only for i <= 0 < q = 1"),
+        ("wrong_k", Structure(3, 2, 1), r"relative degree 1 != k = 2"),
+    ],
+)
+def test_a_route_returning_the_wrong_structure_is_reported(fake_route, kind, structure, match) -> None:
+    problem = InnerLoopProblem(integral_weight(1, 10.0), ROBUST)
+    with pytest.raises(InvalidStructureError, match=match):
+        design(problem, structure, method="fake", kind=kind)
+
+
+def test_a_route_returning_an_unstable_filter_fails_verification(fake_route) -> None:
+    with pytest.raises(InfeasibleError, match=r"method 'fake' returned a filter that fails verification: "
+                                              r"Q is unstable") as caught:
+        design(GOOD, Structure(2, 2, 0), method="fake", kind="unstable")
+    assert caught.value.status is Status.INFEASIBLE
+    assert caught.value.statistics.n_solves == 1
+
+
+def test_a_solver_error_gets_statistics(fake_route) -> None:
+    with pytest.raises(SolverError, match=r"the fake solver failed") as caught:
+        design(GOOD, Structure(2, 2, 0), method="fake", kind="solver_error")
+    assert caught.value.statistics is not None
+    assert caught.value.statistics.status is Status.SOLVER_FAILED
+
+
+def test_design_plot_smoke(designs) -> None:
+    figure = designs["bessel", Structure(3, 1, 2)].plot()
+    axes = figure.get_axes()
+    assert len(axes) == 2
+    assert axes[0].get_ylabel() == "|Q| [dB]" and axes[1].get_ylabel() == "|1 - Q| [dB]"
