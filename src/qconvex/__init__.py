@@ -8,8 +8,32 @@ Public API
 ----------
 Structure, InnerLoopProblem, design, evaluate, Design, Evaluation, and the weight
 constructors makeweight, integral_weight, frequency_data_weight.
+
+Closed-loop analysis (paper Section 2, :mod:`qconvex.closed_loop`): DobLoop,
+loop_stability, loop_sensitivity (18), loop_complementary_sensitivity (13),
+loop_frequency_response, loop_peaks, robust_stability_norm (16), inner_loop_bound
+E(w) (23), check_robustness_weight (23), check_performance_weight (27); and the
+time-domain simulation of the loop (:mod:`qconvex.simulation`).
 """
 
+from .closed_loop import (
+    BoundCheck,
+    DobLoop,
+    LoopFrequencyResponse,
+    LoopPeaks,
+    LoopStability,
+    RobustStability,
+    UnstableLoopError,
+    check_performance_weight,
+    check_robustness_weight,
+    inner_loop_bound,
+    loop_complementary_sensitivity,
+    loop_frequency_response,
+    loop_peaks,
+    loop_sensitivity,
+    loop_stability,
+    robust_stability_norm,
+)
 from .design import available_methods, design
 from .errors import (
     InfeasibleError,
@@ -26,6 +50,13 @@ from .problem import InnerLoopProblem
 from .qfilter import FilterCoefficients, make_q_filter
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .serialization import design_from_dict, design_from_json
+from .simulation import (
+    SimulationResult,
+    band_limited_noise,
+    simulate,
+    simulate_sensor_noise,
+    simulate_step_disturbance,
+)
 from .structure import Structure
 from .weights import frequency_data_weight, integral_weight, makeweight
 
@@ -61,4 +92,25 @@ __all__ = [
     "InfeasibleError",
     "SolverError",
     "TimeLimitError",
+    "DobLoop",
+    "LoopStability",
+    "LoopFrequencyResponse",
+    "LoopPeaks",
+    "RobustStability",
+    "BoundCheck",
+    "UnstableLoopError",
+    "loop_stability",
+    "loop_sensitivity",
+    "loop_complementary_sensitivity",
+    "loop_frequency_response",
+    "loop_peaks",
+    "robust_stability_norm",
+    "inner_loop_bound",
+    "check_robustness_weight",
+    "check_performance_weight",
+    "SimulationResult",
+    "simulate",
+    "simulate_step_disturbance",
+    "simulate_sensor_noise",
+    "band_limited_noise",
 ]
