@@ -697,7 +697,11 @@ def loop_sensitivity(nominal_plant: object, controller: object, q_filter: object
     -----
     (18): S = S_DOB / (1 + L), S_DOB = 1 - Q; by (17) it is the transfer function
     from the input disturbance d to y divided by Pn.  For Q in Omega(n, k, q), S has
-    a zero of order q + 1 (plus the integrators of L) at s = 0, kept exact here.
+    a zero of order q + 1 (plus the integrators of L) at s = 0.  A state-space
+    model computes those zeros by cancellation, so its values are accurate relative
+    to the loop's O(1) values (about 1e-16 absolute), not relative to a tiny |S|
+    near s = 0; :func:`loop_frequency_response` evaluates S from the factors and
+    (N - M) / N with full relative accuracy there.  Norms (peaks) are unaffected.
 
     Examples
     --------
