@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import control
 import numpy as np
+import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from . import polynomial
@@ -107,6 +108,27 @@ class FilterCoefficients:
         """Roots of N (rad/s), computed in the scaled variable for accuracy."""
         w0 = self.frequency_scale
         return np.roots(polynomial.scale_variable(self.denominator, w0)[::-1]) * w0
+
+    def bandwidth(self, level: float = 2.0**-0.5) -> float:
+        """Lowest frequency (rad/s) where |Q(jw)| falls below ``level`` (-3 dB).
+
+        The search runs on a log grid of 40 points per decade over eight decades
+        around the filter's frequency scale, then refines the crossing with Brent's
+        method; ``inf`` if |Q| never falls below the level there.
+        """
+        w0 = self.frequency_scale
+        grid = w0 * np.logspace(-4.0, 4.0, 321)
+        below = np.flatnonzero(np.abs(self.response(grid)) < level)
+        if below.size == 0:
+            return float("inf")
+        index = int(below[0])
+        if index == 0:
+            return float(grid[0])
+        crossing = scipy.optimize.brentq(
+            lambda x: float(abs(self.response(np.array([np.exp(x)]))[0]) - level),
+            np.log(grid[index - 1]), np.log(grid[index]), xtol=1e-12,
+        )
+        return float(np.exp(crossing))
 
     def sensitivity_numerator(self) -> NDArray[np.float64]:
         """N - M, ascending; its first q + 1 entries are exact zeros (eq. (7))."""

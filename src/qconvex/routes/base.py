@@ -65,10 +65,14 @@ class Route(abc.ABC):
     honours_order : bool
         Whether the returned filter has exactly the requested order n (the
         full-order H-infinity route does not; it honours k and q only).
+    requires_classical_structure : bool
+        Whether the method only fits structures with n = k + q (no free numerator
+        coefficient), as the classical filters.
     """
 
     name: ClassVar[str]
     honours_order: ClassVar[bool] = True
+    requires_classical_structure: ClassVar[bool] = False
 
     @abc.abstractmethod
     def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:

@@ -1,0 +1,125 @@
+"""Command-line interface: ``qconvex demo`` (the README's main job).
+
+``qconvex demo`` designs Q-filters for the built-in two-inertia robot joint by every
+available method, for internal-model orders q = 0, 1, 2, prints a comparison table of
+the verified gamma of (29) and writes a Bode-magnitude figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from .cases import CASE_NAMES, load_case
+from .design import ROUTES, available_methods, design
+from .errors import QconvexError
+from .plotting import plot_designs
+from .results import Design
+from .structure import Structure
+
+__all__ = ["main", "demo_designs", "format_table"]
+
+#: Order above n = k + q used by methods with free numerator coefficients in the demo.
+DEMO_EXTRA_ORDER = 2
+
+
+def demo_structure(method: str, relative_degree: int, internal_model_order: int) -> Structure:
+    """The structure the demo uses for a method: n = k + q for classical filters."""
+    extra = 0 if ROUTES[method].requires_classical_structure else DEMO_EXTRA_ORDER
+    k, q = relative_degree, internal_model_order
+    return Structure(k + q + extra, k, q)
+
+
+def demo_designs(case_name: str, orders: Sequence[int], methods: Sequence[str]) -> tuple[list[Design], list[str]]:
+    """Design every method for every q; return the designs and the failures (as text)."""
+    case = load_case(case_name)
+    designs: list[Design] = []
+    failures: list[str] = []
+    for q in orders:
+        problem = case.inner_loop_problem(q)
+        for method in methods:
+            structure = demo_structure(method, case.relative_degree, q)
+            try:
+                designs.append(design(problem, structure, method=method))
+            except QconvexError as error:
+                failures.append(f"{method} {structure}: {type(error).__name__}: {error}")
+    return designs, failures
+
+
+def format_table(designs: Sequence[Design]) -> str:
+    """A Markdown table of designs: verified gamma, norms, bandwidth, time, status."""
+    header = ("method", "structure", "gamma (verified)", "gamma (claimed)", "||W_TD Q||",
+              "-3 dB bw [rad/s]", "time [s]", "solves", "status")
+    rows = [header]
+    for item in designs:
+        claimed = "-" if item.claimed_gamma is None else f"{item.claimed_gamma:.5g}"
+        rows.append((
+            item.method, str(item.structure), f"{item.gamma:.5g}", claimed,
+            f"{item.robustness_norm:.5g}", f"{item.coefficients.bandwidth():.4g}",
+            f"{item.statistics.wall_time:.3f}", str(item.statistics.n_solves),
+            item.statistics.status.value,
+        ))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    lines = ["| " + " | ".join(cell.ljust(w) for cell, w in zip(row, widths)) + " |" for row in rows]
+    lines.insert(1, "|" + "|".join("-" * (w + 2) for w in widths) + "|")
+    return "\n".join(lines)
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from matplotlib.figure import Figure
+
+    methods = args.methods or list(available_methods())
+    unknown = sorted(set(methods) - set(available_methods()))
+    if unknown:
+        print(f"unknown method(s) {unknown}; available: {list(available_methods())}", file=sys.stderr)
+        return 2
+    orders = args.internal_model_orders
+    case = load_case(args.case)
+    print(f"qconvex demo: {case.title}")
+    print(f"problem (29) with W_C = {case.performance_margin:g} (w_s/s)^(q+1), W_TD from (23); "
+          f"relative degree k = {case.relative_degree}\n")
+    designs, failures = demo_designs(args.case, orders, methods)
+    print(format_table(designs))
+    for failure in failures:
+        print(f"failed: {failure}")
+    output = Path(args.output)
+    output.mkdir(parents=True, exist_ok=True)
+    figure = Figure(figsize=(5.0 * len(orders), 7.0), layout="constrained")
+    axes = figure.subplots(2, len(orders), sharex="col", squeeze=False)
+    for column, q in enumerate(orders):
+        group = [item for item in designs if item.structure.internal_model_order == q]
+        if group:
+            plot_designs(group, ax=(axes[0, column], axes[1, column]))
+            axes[0, column].set_title(f"q = {q}")
+    figure.suptitle(f"{case.title}: Q-filters against the bounds of (29)")
+    path = output / f"{args.case}_bode.png"
+    figure.savefig(path, dpi=120)
+    print(f"\nwrote {path}")
+    return 0 if designs else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``qconvex`` command."""
+    parser = argparse.ArgumentParser(prog="qconvex", description=__doc__.splitlines()[0])
+    commands = parser.add_subparsers(dest="command", required=True)
+    demo = commands.add_parser("demo", help="design Q-filters for a built-in case by every method")
+    demo.add_argument("--case", default="two_inertia_joint", choices=CASE_NAMES)
+    demo.add_argument("--output", default="qconvex-demo", help="directory for the figure")
+    demo.add_argument("--internal-model-orders", type=int, nargs="+", default=[0, 1, 2],
+                      metavar="Q", help="internal-model orders q to design for")
+    demo.add_argument("--methods", nargs="+", default=None, metavar="METHOD",
+                      help=f"methods to run (default: all of {list(available_methods())})")
+    demo.set_defaults(handler=_demo)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``qconvex`` console script."""
+    args = build_parser().parse_args(argv)
+    return args.handler(args)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
