@@ -26,3 +26,44 @@ def test_demo_rejects_an_unknown_method(tmp_path, capsys):
 def test_unknown_command_exits_with_usage():
     with pytest.raises(SystemExit):
         main(["nope"])
+
+
+def test_design_command_writes_json_and_figure(tmp_path, capsys):
+    import json
+    from pathlib import Path
+
+    from qconvex import design_from_dict
+
+    spec = Path(__file__).parents[1] / "examples" / "design_butterworth.toml"
+    out_json, out_png = tmp_path / "d.json", tmp_path / "d.png"
+    assert main(["design", str(spec), "--json", str(out_json), "--figure", str(out_png)]) == 0
+    assert "gamma (verified)" in capsys.readouterr().out
+    restored = design_from_dict(json.loads(out_json.read_text()))
+    assert restored.method == "butterworth" and restored.gamma > 0
+    assert out_png.stat().st_size > 10_000
+
+
+def test_design_command_rejects_a_bad_spec_clearly(tmp_path, capsys):
+    spec = tmp_path / "bad.toml"
+    spec.write_text('method = "butterworth"\n[structure]\norder = 3\nrelative_degree = 4\n'
+                    'internal_model_order = 0\n[problem]\ncase = "two_inertia_joint"\n')
+    assert main(["design", str(spec)]) == 2
+    err = capsys.readouterr().err
+    assert "invalid spec" in err and "relative_degree k=4 violates k <= n" in err
+
+
+def test_design_command_rejects_an_unknown_option(tmp_path, capsys):
+    spec = tmp_path / "bad.toml"
+    spec.write_text('method = "binomial"\n[structure]\norder = 2\nrelative_degree = 2\n'
+                    'internal_model_order = 0\n[problem]\ncase = "two_inertia_joint"\n[options]\nwobble = 1\n')
+    assert main(["design", str(spec)]) == 2
+    assert "unknown option(s) ['wobble']" in capsys.readouterr().err
+
+
+def test_sweep_command_prints_and_writes_the_table(tmp_path, capsys):
+    spec = tmp_path / "sweep.toml"
+    spec.write_text('case = "two_inertia_joint"\nmethods = ["binomial"]\ninternal_model_orders = [0, 1]\n')
+    csv_path = tmp_path / "t.csv"
+    assert main(["sweep", str(spec), "--serial", "--csv", str(csv_path)]) == 0
+    assert capsys.readouterr().out.count("| binomial |") == 2
+    assert csv_path.read_text().count("\n") == 3

@@ -14,6 +14,7 @@ from .design import available_methods, design
 from .errors import (
     InfeasibleError,
     InvalidGridError,
+    InvalidSpecError,
     InvalidStructureError,
     InvalidWeightError,
     QconvexError,
@@ -58,6 +59,7 @@ __all__ = [
     "InvalidStructureError",
     "InvalidWeightError",
     "InvalidGridError",
+    "InvalidSpecError",
     "InfeasibleError",
     "SolverError",
     "TimeLimitError",

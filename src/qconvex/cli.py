@@ -1,8 +1,13 @@
-"""Command-line interface: ``qconvex demo`` (the README's main job).
+"""Command-line interface of qconvex.
 
-``qconvex demo`` designs Q-filters for the built-in two-inertia robot joint by every
-available method, for internal-model orders q = 0, 1, 2, prints a comparison table of
-the verified gamma of (29) and writes a Bode-magnitude figure.
+* ``qconvex demo``: the README's main job.  Designs Q-filters for the built-in
+  two-inertia robot joint by every available method, for internal-model orders
+  q = 0, 1, 2, prints a comparison table of the verified gamma of (29) and writes a
+  Bode-magnitude figure.
+* ``qconvex design SPEC.toml``: one design from a TOML spec (:mod:`qconvex.spec`);
+  prints its summary and writes JSON and a figure.
+* ``qconvex sweep SPEC.toml``: an ablation sweep (:mod:`qconvex.sweep`); prints the
+  table and writes CSV/JSON/Markdown.
 """
 
 from __future__ import annotations
@@ -14,7 +19,7 @@ from typing import Sequence
 
 from .cases import CASE_NAMES, load_case
 from .design import ROUTES, available_methods, design
-from .errors import QconvexError
+from .errors import InvalidSpecError, QconvexError
 from .plotting import plot_designs
 from .results import Design
 from .structure import Structure
@@ -100,6 +105,52 @@ def _demo(args: argparse.Namespace) -> int:
     return 0 if designs else 1
 
 
+def _design(args: argparse.Namespace) -> int:
+    from .spec import load_design_spec
+
+    try:
+        spec = load_design_spec(args.spec)
+        result = design(spec.problem, spec.structure, method=spec.method, **spec.options)
+    except InvalidSpecError as error:
+        print(f"invalid spec {args.spec}: {error}", file=sys.stderr)
+        return 2
+    except TypeError as error:  # an option the route does not take
+        print(f"invalid spec {args.spec}: [options] {error}", file=sys.stderr)
+        return 2
+    except QconvexError as error:
+        print(f"design failed: {type(error).__name__}: {error}", file=sys.stderr)
+        return 1
+    print(result.summary())
+    json_path = args.json or spec.json_path or str(Path(args.spec).with_suffix(".design.json"))
+    figure_path = args.figure or spec.figure_path or str(Path(args.spec).with_suffix(".design.png"))
+    result.to_json(json_path)
+    result.plot().savefig(figure_path, dpi=120)
+    print(f"\nwrote {json_path}\nwrote {figure_path}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from .sweep import load_sweep_spec, sweep
+
+    try:
+        spec, output = load_sweep_spec(args.spec)
+        table = sweep(spec, parallel=not args.serial, max_workers=args.workers)
+    except InvalidSpecError as error:
+        print(f"invalid spec {args.spec}: {error}", file=sys.stderr)
+        return 2
+    print(table.to_markdown())
+    base = Path(args.spec).with_suffix("")
+    csv_path = args.csv or output.get("csv") or f"{base}.sweep.csv"
+    table.to_csv(csv_path)
+    written = [csv_path]
+    json_path = args.json or output.get("json")
+    if json_path:
+        table.to_json(json_path)
+        written.append(json_path)
+    print("\n" + "\n".join(f"wrote {path}" for path in written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``qconvex`` command."""
     parser = argparse.ArgumentParser(prog="qconvex", description=__doc__.splitlines()[0])
@@ -112,6 +163,18 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--methods", nargs="+", default=None, metavar="METHOD",
                       help=f"methods to run (default: all of {list(available_methods())})")
     demo.set_defaults(handler=_demo)
+    one = commands.add_parser("design", help="one design from a TOML spec file")
+    one.add_argument("spec", help="TOML spec (see qconvex.spec)")
+    one.add_argument("--json", default=None, help="where to write the design JSON")
+    one.add_argument("--figure", default=None, help="where to write the Bode figure")
+    one.set_defaults(handler=_design)
+    many = commands.add_parser("sweep", help="an ablation sweep from a TOML spec file")
+    many.add_argument("spec", help="TOML spec (fields of qconvex.sweep.SweepSpec)")
+    many.add_argument("--csv", default=None, help="where to write the CSV table")
+    many.add_argument("--json", default=None, help="where to write the JSON table")
+    many.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    many.add_argument("--serial", action="store_true", help="run in this process, no worker pool")
+    many.set_defaults(handler=_sweep)
     return parser
 
 

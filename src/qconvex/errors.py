@@ -15,6 +15,8 @@ class                          raised when
                                proper, zero, non-finite, or of the wrong kind
 ``InvalidGridError``           a frequency grid is not finite, positive and
                                increasing, or misses the weights' corners
+``InvalidSpecError``           a TOML/dict specification (CLI ``design``,
+                               ``sweep``) has a missing or malformed field
 ``InfeasibleError``            no filter of the structure meets the bound
                                (for example ``||W_TD Q||_inf < 1`` cannot hold)
 ``SolverError``                an optimiser or Riccati solver failed and no
@@ -36,6 +38,7 @@ __all__ = [
     "InvalidStructureError",
     "InvalidWeightError",
     "InvalidGridError",
+    "InvalidSpecError",
     "InfeasibleError",
     "SolverError",
     "TimeLimitError",
@@ -56,6 +59,10 @@ class InvalidWeightError(QconvexError, ValueError):
 
 class InvalidGridError(QconvexError, ValueError):
     """A frequency grid (or frequency-response data) is not usable."""
+
+
+class InvalidSpecError(QconvexError, ValueError):
+    """A design or sweep specification is malformed; the message names the field."""
 
 
 class _SearchError(QconvexError):
