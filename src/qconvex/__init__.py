@@ -38,6 +38,7 @@ from .design import available_methods, design
 from .errors import (
     InfeasibleError,
     InvalidGridError,
+    InvalidSpecError,
     InvalidStructureError,
     InvalidWeightError,
     QconvexError,
@@ -89,6 +90,7 @@ __all__ = [
     "InvalidStructureError",
     "InvalidWeightError",
     "InvalidGridError",
+    "InvalidSpecError",
     "InfeasibleError",
     "SolverError",
     "TimeLimitError",
