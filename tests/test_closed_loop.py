@@ -578,3 +578,40 @@ def test_invalid_weights_raise():
         check_robustness_weight(hand_pn(), hand_c(), uncertainty_weight(), 1 / s, grid)
     with pytest.raises(InvalidWeightError, match=r"performance_weight W_C is improper"):
         check_performance_weight(hand_pn(), hand_c(), 1 / s, s + 1, grid)
+
+
+# ---------------------------------------------------------------------------
+# The built-in two-inertia case: the paper's chain (23) + (25) => (16)
+# ---------------------------------------------------------------------------
+
+
+def test_joint_case_precondition_against_python_control():
+    from qconvex.cases import load_case
+
+    case = load_case("two_inertia_joint")
+    result = robust_stability_norm(case.nominal_plant, case.controller, None, case.uncertainty_weight)
+    # Second method: python-control's linfnorm on the (minimal) transfer function.
+    reference, _ = control.linfnorm(control.minreal(
+        case.uncertainty_weight * control.feedback(case.loop_gain, 1), verbose=False))
+    assert result.nominal_norm == pytest.approx(float(reference), rel=1e-8)
+    assert result.norm == result.nominal_norm  # no DOB: T = T0
+    grid = np.logspace(-3, 6, 4001)
+    assert check_robustness_weight(case.nominal_plant, case.controller, case.uncertainty_weight,
+                                   case.robustness_weight, grid).holds
+    assert check_performance_weight(case.nominal_plant, case.controller, case.sensitivity_weight(1),
+                                    case.performance_weight(1), grid).holds
+
+
+@pytest.mark.parametrize("bandwidth", [5.0, 20.0])
+def test_joint_case_inner_loop_bound_implies_closed_loop_robust_stability(bandwidth):
+    from qconvex import evaluate
+    from qconvex.cases import load_case
+
+    case = load_case("two_inertia_joint")
+    q_filter = classical_filter("butterworth", Structure(3, 2, 1), bandwidth)
+    assert evaluate(case.inner_loop_problem(1), q_filter).robustness_norm < 1  # (25)
+    result = robust_stability_norm(case.nominal_plant, case.controller, q_filter,
+                                   case.uncertainty_weight)
+    assert result.robustly_stable and result.norm < 1  # (16), by (21)-(24)
+    for plant, label in zip(case.perturbed_plants, case.perturbation_labels):
+        assert loop_stability(case.nominal_plant, case.controller, q_filter, plant=plant).stable, label
