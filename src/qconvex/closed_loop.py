@@ -80,7 +80,6 @@ from .realization import Realization, series, zpk_cascade
 from .weights import (
     STABILITY_MARGIN,
     RationalWeight,
-    Weight,
     validate_frequencies,
     validate_weight,
 )
@@ -225,6 +224,13 @@ def _factors(system: object, role: str) -> _Factors:
     )
 
 
+def _readonly(values: ArrayLike, dtype: type = float) -> NDArray:
+    """A read-only copy, so that frozen results hold frozen arrays."""
+    array = np.array(values, dtype=dtype, copy=True)
+    array.setflags(write=False)
+    return array
+
+
 def _scaled(real: Realization, w0: float) -> Realization:
     """Realisation in s (rad/s) of a realisation given in s' = s / w0."""
     return Realization(real.a * w0, real.b * w0, real.c, real.d)
@@ -302,6 +308,13 @@ class LoopStability:
         The poles that fail that test.
     with_observer : bool
         True for the loop with DOB, False for the loop without it.
+
+    Notes
+    -----
+    The arrays are read-only copies.  A pole of Q appears twice (Q and Q Pn^-1 are
+    realised apart, see :class:`DobLoop`); such a double pole is computed to about
+    sqrt(machine epsilon) relative accuracy, which never decides stability unless Q
+    itself is nearly marginal.
     """
 
     poles: NDArray[np.complex128]
@@ -494,8 +507,9 @@ class DobLoop:
         unstable = _unstable(poles)
         abscissa = float(poles.real.max()) if poles.size else -math.inf
         return LoopStability(
-            poles=poles, spectral_abscissa=abscissa, stable=not bool(unstable.any()),
-            unstable_poles=poles[unstable], with_observer=self.has_observer,
+            poles=_readonly(poles, complex), spectral_abscissa=abscissa,
+            stable=not bool(unstable.any()), unstable_poles=_readonly(poles[unstable], complex),
+            with_observer=self.has_observer,
         )
 
     def is_stable(self) -> bool:
@@ -771,6 +785,10 @@ class LoopFrequencyResponse:
         T(jw) of (13).
     outer_complementary_sensitivity : ndarray of complex
         T0(jw) = L / (1 + L) (the loop without DOB).
+
+    Notes
+    -----
+    The arrays are read-only copies.
     """
 
     omega: NDArray[np.float64]
@@ -841,7 +859,10 @@ def _responses(loop: DobLoop, omega: NDArray[np.float64]) -> LoopFrequencyRespon
     else:
         s = coefficients.sensitivity_response(omega) / one_plus
         t = (gain + coefficients.response(omega)) / one_plus
-    return LoopFrequencyResponse(omega, gain, s, t, t0)
+    return LoopFrequencyResponse(
+        _readonly(omega), _readonly(gain, complex), _readonly(s, complex),
+        _readonly(t, complex), _readonly(t0, complex),
+    )
 
 
 @dataclass(frozen=True, repr=False)
@@ -1178,10 +1199,6 @@ def robust_stability_norm(
 # ---------------------------------------------------------------------------
 
 
-def _weight_response(weight: Weight, omega: NDArray[np.float64]) -> NDArray[np.complex128]:
-    return weight.response(omega)
-
-
 def inner_loop_bound(
     nominal_plant: object, controller: object, uncertainty_weight: object, omega: ArrayLike
 ) -> NDArray[np.float64]:
@@ -1232,7 +1249,7 @@ def inner_loop_bound(
     weight = validate_weight(uncertainty_weight, "uncertainty_weight W_T",
                              allow_integrators=False, allow_improper=True)
     gain = _loop_gain(nominal, control_factors, grid)
-    magnitude = np.abs(_weight_response(weight, grid))
+    magnitude = np.abs(weight.response(grid))
     absolute = np.abs(gain)
     numerator = 1.0 + 2.0 * gain.real + absolute**2 * (1.0 - magnitude**2)
     denominator = magnitude * (np.abs(1.0 + gain) + magnitude * absolute)
@@ -1270,7 +1287,8 @@ class BoundCheck:
     Notes
     -----
     A grid check only: between grid points the condition is not verified.  The
-    continuous-frequency fit of derived weights is a separate step.
+    continuous-frequency fit of derived weights is a separate step.  The arrays are
+    read-only copies.
     """
 
     equation: str
@@ -1314,9 +1332,9 @@ def _bound_check(
     index = int(np.argmax(ratio))
     worst = float(ratio[index])
     return BoundCheck(
-        equation=equation, statement=statement, omega=omega, required=required,
-        limit=limit, ratio=ratio, holds=bool(worst < 1.0), worst_ratio=worst,
-        worst_frequency=float(omega[index]),
+        equation=equation, statement=statement, omega=_readonly(omega),
+        required=_readonly(required), limit=_readonly(limit), ratio=_readonly(ratio),
+        holds=bool(worst < 1.0), worst_ratio=worst, worst_frequency=float(omega[index]),
     )
 
 
@@ -1367,7 +1385,7 @@ def check_robustness_weight(
     bound = inner_loop_bound(nominal_plant, controller, uncertainty_weight, grid)
     weight = validate_weight(robustness_weight, "robustness_weight W_TD",
                              allow_integrators=False, allow_improper=True)
-    magnitude = np.abs(_weight_response(weight, grid))
+    magnitude = np.abs(weight.response(grid))
     required = np.full(grid.shape, math.inf)
     nonzero = magnitude > 0.0
     required[nonzero] = 1.0 / magnitude[nonzero]
@@ -1428,6 +1446,6 @@ def check_performance_weight(
     performance = validate_weight(performance_weight, "performance_weight W_C",
                                   allow_integrators=True, allow_improper=False)
     gain = _loop_gain(nominal, control_factors, grid)
-    required = np.abs(_weight_response(sensitivity, grid) / (1.0 + gain))
-    limit = np.abs(_weight_response(performance, grid))
+    required = np.abs(sensitivity.response(grid) / (1.0 + gain))
+    limit = np.abs(performance.response(grid))
     return _bound_check("(27)", "|W_SD(jw) / (1 + L(jw))| < |W_C(jw)|", grid, required, limit)
