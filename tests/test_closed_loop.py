@@ -524,6 +524,19 @@ def test_dob_loop_objects():
     assert loop.filter_coefficients.order == 1
     assert "DobLoop" in str(loop) and "internally stable" in str(loop)
     assert "observer=True" in repr(loop)
+    report = loop.stability()
+    assert bool(report) is True
+    with pytest.raises(ValueError, match=r"read-only"):
+        report.poles[0] = 0.0
+    response = loop_frequency_response(hand_pn(), hand_c(), hand_q(), [1.0, 2.0])
+    with pytest.raises(ValueError, match=r"read-only"):
+        response.sensitivity[0] = 0.0
+
+
+def test_state_space_inputs_are_accepted():
+    a = DobLoop(control.ss(hand_pn()), control.ss(hand_c()), hand_q())
+    b = DobLoop(hand_pn(), hand_c(), hand_q())
+    match_roots(b.poles(), a.poles(), rtol=1e-7)
 
 
 def test_relative_degree_of_q_below_that_of_pn_raises():

@@ -362,6 +362,10 @@ class DobLoop:
     plant : control.TransferFunction or control.StateSpace, optional
         The true plant P; proper, any zeros and poles.  Default: P = Pn.
 
+    Every system is factored into poles, zeros and gain from its transfer function
+    (a StateSpace is converted by ``control.tf`` first); give high-order plants as
+    transfer functions, e.g. from ``control.zpk``, to keep their factors.
+
     Attributes
     ----------
     realization : Realization

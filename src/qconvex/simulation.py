@@ -372,7 +372,8 @@ def simulate_sensor_noise(
     loop : DobLoop
         The loop.
     duration : float
-        Simulated time (s), at least one sample time.
+        Simulated time (s), at least one sample time; the run covers
+        round(duration / sample_time) noise samples.
     rms : float
         RMS (standard deviation) of the noise samples, > 0.
     sample_time : float
@@ -414,7 +415,7 @@ def simulate_sensor_noise(
     substeps = _count("steps_per_sample", steps_per_sample, 1)
     if period > span:
         raise ValueError(f"duration {span!r} s is shorter than one sample_time {period!r} s")
-    samples = int(math.floor(span / period * (1.0 + 1e-12)))
+    samples = round(span / period)
     values = band_limited_noise(rms, samples, seed)
     held = np.repeat(values, substeps)
     times = np.arange(held.size) * (period / substeps)
