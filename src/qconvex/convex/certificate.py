@@ -1,0 +1,332 @@
+"""Fixed-pole design of (29) with a continuous-frequency certificate (grid refinement).
+
+Notes
+-----
+A filter that meets (29) on a grid can violate it between grid points.  The fixed
+-pole design therefore runs a cutting-plane loop over three sets of frequencies:
+
+1. the **active grid**, on which the cone programs are solved: it starts as a
+   coarse subset (``initial_points`` log-spaced points of the base grid, plus the
+   weights' corners and the pole magnitudes) because only a handful of frequencies
+   are active at the optimum (DESIGN.md section 3);
+2. the **base grid** (``grid_points`` log-spaced points, 1000 by default, or the
+   user's grid): after each gamma search the best filter is checked on it with
+   numpy, and the local minima of the admissible-gamma ratio that fall below the
+   gridded gamma by more than the tolerance are added to the active grid;
+3. **continuous frequency**: the filter is then verified with the exact evaluator
+   (:func:`qconvex.evaluate`, Hamiltonian method).  If the verified gamma is below
+   the gridded one by more than ``certificate_tolerance``, the evaluator's binding
+   frequency and the continuous minima found between base-grid points are added,
+   and the search resumes from the bracket it had (adding frequencies can only
+   lower the optimum, so the upper bound stays valid, and the previous filter's
+   gamma on the larger grid is the new lower bound).
+
+The loop ends when the verified gamma is within the tolerance of the gridded one.
+For frequency-data weights the problem exists only at the data frequencies: the
+base grid is the data grid, step 3 is skipped and the result is marked uncertified.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..evaluation import Evaluation, evaluate
+from ..grids import frequency_grid, validate_grid
+from ..limits import Deadline
+from ..problem import InnerLoopProblem
+from ..qfilter import FilterCoefficients
+from ..results import Status
+from .frequency_data import AffineRows, affine_rows, apply_step
+from .gamma_search import GammaSearchSettings, search_gamma
+from .parametrization import ScaledFilter
+from .socp import SolverSettings, solve_peak
+
+__all__ = ["FixedPoleSettings", "FixedPoleResult", "design_fixed_poles", "base_grid"]
+
+#: Points per refinement window when continuous minima are sought between base points.
+_WINDOW_POINTS = 24
+
+
+@dataclass(frozen=True)
+class FixedPoleSettings:
+    """Options of the certified fixed-pole design.
+
+    Attributes
+    ----------
+    formulation : {"stacked", "separate"}
+        One cone per frequency for the stacked norm of (29), or separate cones for
+        |W_TD Q| <= 1 and gamma |W_C (1 - Q)| <= 1.
+    grid_points : int
+        Size of the base grid when no grid is given.
+    grid_decades : float
+        Margin of the base grid beyond the weights' characteristic frequencies.
+    grid : tuple of float or None
+        A user base grid (validated against the problem).
+    initial_points : int
+        Log-spaced base points in the first active grid.
+    certificate_tolerance : float
+        Relative gap allowed between the verified and the gridded gamma.
+    max_refinements : int
+        Bound on the refinement rounds.
+    max_added : int
+        Most frequencies added per round.
+    search : GammaSearchSettings
+        Tolerance and limits of each gamma search.
+    solver : SolverSettings
+        Limits of each cone solve.
+    """
+
+    formulation: str = "stacked"
+    grid_points: int = 1000
+    grid_decades: float = 3.0
+    grid: tuple[float, ...] | None = None
+    initial_points: int = 40
+    certificate_tolerance: float = 1e-3
+    max_refinements: int = 30
+    max_added: int = 8
+    search: GammaSearchSettings = GammaSearchSettings()
+    solver: SolverSettings = SolverSettings()
+
+
+@dataclass(frozen=True)
+class FixedPoleResult:
+    """A certified fixed-pole design.
+
+    Attributes
+    ----------
+    filter : ScaledFilter
+        The best filter (highest verified gamma).
+    coefficients : FilterCoefficients or None
+        The same, assembled with :func:`qconvex.make_q_filter` (None when no filter
+        passed the base-grid check: then ``verified_gamma`` is 0).
+    verified_gamma : float
+        Its gamma on continuous frequency (for the chosen formulation; at the data
+        frequencies for frequency-data weights).
+    gridded_gamma : float
+        Its gamma on the final active grid (the solver's own figure).
+    upper : float or None
+        Certified upper bound on the fixed-pole optimum (from the duals).
+    active_grid : ndarray
+        The final active grid (rad/s).
+    base_grid_size : int
+        Size of the base grid.
+    n_solves, n_iterations, n_refinements : int
+        Cone solves, interior-point iterations, refinement rounds.
+    status : Status
+        How it ended.
+    message : str
+        Details.
+    certified : bool
+        False for frequency-data weights (no continuous check exists).
+    outcomes : tuple of str
+        The status of every cone solve.
+    """
+
+    filter: ScaledFilter
+    coefficients: FilterCoefficients | None
+    verified_gamma: float
+    gridded_gamma: float
+    upper: float | None
+    active_grid: NDArray[np.float64]
+    base_grid_size: int
+    n_solves: int
+    n_iterations: int
+    n_refinements: int
+    status: Status
+    message: str
+    certified: bool
+    outcomes: tuple[str, ...] = ()
+
+
+def base_grid(problem: InnerLoopProblem, settings: FixedPoleSettings,
+              poles: ArrayLike = ()) -> NDArray[np.float64]:
+    """The base grid: the data frequencies, the user's grid, or a log grid with the poles."""
+    data = problem.data_frequencies()
+    if data is not None:
+        return data if settings.grid is None else validate_grid(problem, settings.grid)
+    if settings.grid is not None:
+        return validate_grid(problem, settings.grid)
+    magnitudes = np.abs(np.asarray(poles, dtype=complex))
+    return frequency_grid(problem, settings.grid_points, settings.grid_decades, include=magnitudes)
+
+
+def continuous_gamma(problem: InnerLoopProblem, coefficients: FilterCoefficients,
+                     formulation: str) -> tuple[float, list[float], Evaluation]:
+    """The verified gamma of a formulation and the frequencies that bind it."""
+    evaluation = evaluate(problem, coefficients)
+    if formulation == "stacked":
+        value = evaluation.gamma
+        binding = [evaluation.binding_frequency]
+    else:
+        feasible = evaluation.stable and evaluation.robustness_norm < 1.0
+        value = 1.0 / evaluation.performance_norm if feasible and evaluation.performance_norm > 0 else 0.0
+        binding = [evaluation.robustness_peak_frequency if not feasible
+                   else evaluation.performance_peak_frequency]
+    if not evaluation.stable:
+        binding = []
+    return value, [b for b in binding if b is not None], evaluation
+
+
+def _local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> NDArray[np.int64]:
+    """Indices of local minima of ``values`` below ``threshold``, most violated first."""
+    if values.size == 0:
+        return np.zeros(0, dtype=int)
+    padded = np.concatenate([[np.inf], values, [np.inf]])
+    minima = np.flatnonzero((padded[1:-1] <= padded[:-2]) & (padded[1:-1] <= padded[2:])
+                            & (values < threshold))
+    order = np.argsort(values[minima])
+    return minima[order][:limit]
+
+
+def _window_minima(problem: InnerLoopProblem, current: ScaledFilter, grid: NDArray,
+                   centres: NDArray[np.int64], formulation: str) -> tuple[NDArray, NDArray]:
+    """Minima of the ratio on fine windows around the given base-grid indices."""
+    low = grid[np.maximum(centres - 1, 0)]
+    high = grid[np.minimum(centres + 1, grid.size - 1)]
+    fractions = np.linspace(0.0, 1.0, _WINDOW_POINTS)
+    windows = np.exp(np.log(low)[:, None] + np.log(high / low)[:, None] * fractions[None, :])
+    rows = affine_rows(problem, current, windows.ravel())
+    ratios = rows.ratios(np.zeros(rows.n_variables), formulation).reshape(windows.shape)
+    best = np.argmin(ratios, axis=1)
+    index = np.arange(centres.size)
+    return windows[index, best], ratios[index, best]
+
+
+def design_fixed_poles(
+    problem: InnerLoopProblem,
+    denominator: ScaledFilter,
+    settings: FixedPoleSettings,
+    deadline: Deadline,
+    grid: NDArray[np.float64] | None = None,
+    active: ArrayLike = (),
+) -> FixedPoleResult:
+    """Certified fixed-pole SOCP design of (29) (see the module notes).
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+        W_C and W_TD.
+    denominator : ScaledFilter
+        The fixed denominator N (its free numerator is ignored).
+    settings : FixedPoleSettings
+        Options.
+    deadline : Deadline
+        Wall-clock budget.
+    grid : ndarray, optional
+        The base grid (default :func:`base_grid`).
+    active : array_like, optional
+        Frequencies to include in the first active grid (e.g. from an earlier
+        design).
+
+    Returns
+    -------
+    FixedPoleResult
+        ``status`` is CONVERGED, INFEASIBLE (robustness bound infeasible for these
+        poles: ``verified_gamma`` is 0), ITERATION_LIMIT, TIME_LIMIT or STALLED.
+    """
+    structure = denominator.structure
+    start = ScaledFilter(structure, denominator.frequency_scale, denominator.denominator,
+                         np.zeros(structure.free_coefficients))
+    formulation = settings.formulation
+    certify = not problem.is_frequency_data
+    omega = base_grid(problem, settings, start.poles()) if grid is None else grid
+    base = affine_rows(problem, start, omega)
+    transform = base.conditioning_transform()
+    base_t = base.transformed(transform)
+    picks = np.unique(np.linspace(0, omega.size - 1, min(settings.initial_points, omega.size)).astype(int))
+    marks = np.concatenate([problem.characteristic_frequencies(), np.abs(start.poles()),
+                            np.asarray(active, dtype=float).ravel()])
+    marks = marks[np.isfinite(marks) & (marks > 0)]
+    if problem.is_frequency_data:
+        near = np.clip(np.searchsorted(omega, marks), 0, omega.size - 1)
+        frequencies = omega[np.unique(np.concatenate([picks, near]))]
+    else:
+        frequencies = np.unique(np.concatenate([omega[picks], marks]))
+
+    def rows_at(freqs: NDArray) -> AffineRows:
+        return affine_rows(problem, start, freqs).transformed(transform)
+
+    def to_filter(y: NDArray) -> ScaledFilter:
+        return apply_step(start, transform @ y, free_denominator=False)
+
+    lower, best_y, upper = 0.0, None, None
+    n_solves = n_iterations = 0
+    outcomes: list[str] = []
+    best: tuple[float, float, ScaledFilter, FilterCoefficients] | None = None
+    status, message = Status.ITERATION_LIMIT, f"max_refinements={settings.max_refinements} reached"
+    rounds = 0
+    tol = settings.certificate_tolerance
+    for rounds in range(1, settings.max_refinements + 1):
+        active_rows = rows_at(frequencies)
+        probe = lower * (1.0 - tol)
+        if best_y is not None:
+            lower = active_rows.achieved_gamma(best_y, formulation)
+        search = search_gamma(
+            lambda g: solve_peak(active_rows, g, settings.solver, formulation,
+                                 time_limit=deadline.remaining()),
+            lambda y: active_rows.achieved_gamma(y, formulation),
+            settings.search, deadline, lower=lower, best=best_y, upper=upper, probe=probe,
+        )
+        n_solves += search.n_solves
+        n_iterations += search.n_iterations
+        outcomes += search.outcomes
+        upper, best_y, lower = search.upper, search.best, search.lower
+        if search.status is Status.INFEASIBLE:
+            status, message = Status.INFEASIBLE, search.message
+            break
+        if best_y is None or lower <= 0.0:
+            status, message = search.status, search.message or "no feasible filter found"
+            break
+        # base-grid check (numpy)
+        ratios = base_t.ratios(best_y, formulation)
+        threshold = lower * (1.0 - tol)
+        worst = _local_minima(ratios, threshold, settings.max_added)
+        new = omega[worst]
+        candidate = to_filter(best_y)
+        coefficients = candidate.coefficients()
+        gridded = lower
+        if new.size == 0:
+            if certify:
+                verified, binding, _ = continuous_gamma(problem, coefficients, formulation)
+            else:
+                verified, binding = float(np.min(ratios)), []
+            if best is None or verified > best[0]:
+                best = (verified, gridded, candidate, coefficients)
+            if verified >= threshold or not certify:
+                status = search.status
+                message = search.message
+                break
+            centres = _local_minima(ratios, np.inf, settings.max_added)
+            window_w, window_r = _window_minima(problem, candidate, omega, centres, formulation)
+            extra = [w for w in binding if math.isfinite(w) and w > 0]
+            if any(math.isinf(w) for w in binding):
+                extra.append(float(omega[-1] * 10.0))
+            new = np.concatenate([np.asarray(extra, dtype=float), window_w[window_r < threshold]])
+        if deadline.expired():
+            status, message = Status.TIME_LIMIT, f"time limit of {deadline.time_limit} s reached"
+            break
+        if search.status in (Status.STALLED, Status.TIME_LIMIT):
+            status, message = search.status, search.message
+            break
+        grown = np.unique(np.concatenate([frequencies, new]))
+        if grown.size == frequencies.size:
+            status, message = Status.STALLED, "refinement added no new frequency"
+            break
+        frequencies = grown
+    if best is None:
+        candidate = to_filter(best_y) if best_y is not None else start
+        best = (0.0, lower, candidate, None)
+        if status is Status.CONVERGED:
+            status = Status.STALLED
+    verified, gridded, candidate, coefficients = best
+    return FixedPoleResult(
+        filter=candidate, coefficients=coefficients, verified_gamma=verified,
+        gridded_gamma=gridded, upper=upper, active_grid=frequencies, base_grid_size=int(omega.size),
+        n_solves=n_solves, n_iterations=n_iterations, n_refinements=rounds, status=status,
+        message=message, certified=certify, outcomes=tuple(outcomes),
+    )
+
