@@ -25,13 +25,14 @@ from .problem import InnerLoopProblem
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .routes.base import Route
 from .routes.classical import BesselRoute, BinomialRoute, ButterworthRoute
+from .routes.socp import SocpRoute
 from .structure import Structure
 
 __all__ = ["design", "ROUTES", "available_methods"]
 
 #: The design methods by ``method=`` name (read-only).
 ROUTES: Mapping[str, type[Route]] = MappingProxyType({
-    route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute)
+    route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute, SocpRoute)
 })
 
 

@@ -31,9 +31,10 @@ FORMAT_VERSION = 1
 def detail_types() -> dict[str, type[RouteDetails]]:
     """The route detail classes known to the reader, by class name."""
     from .routes.classical import ClassicalDetails
+    from .routes.socp import SocpDetails
 
     types: dict[str, type[RouteDetails]] = {"RouteDetails": RouteDetails}
-    for cls in (ClassicalDetails,):
+    for cls in (ClassicalDetails, SocpDetails):
         types[cls.__name__] = cls
     return types
 
