@@ -1,0 +1,125 @@
+"""The grid-free convex route of (29): bounded-real LMI with fixed poles, gamma search.
+
+``design(problem, structure, method="lmi", poles=..., **options)`` takes the same
+pole options as ``method="socp"`` (:class:`qconvex.routes.socp.ConvexRouteOptions`).
+The poles are fixed or chosen exactly as there (the bandwidth search and the pole
+updates use the SOCP, whose solves are much cheaper than the SDP's); the free
+numerator is then found by the gamma search on the KYP SDP of
+:mod:`qconvex.convex.lmi`, with every candidate verified by the exact evaluator.
+With ``warm_start=True`` the certified SOCP filter at the same poles is the first
+lower bound, so the LMI only has to close the bracket.  Rational weights only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ..errors import InvalidWeightError, SolverError, TimeLimitError
+from ..grids import frequency_grid
+from ..limits import Deadline
+from ..problem import InnerLoopProblem
+from ..results import GammaBracket, Status
+from ..structure import Structure
+from ..convex.frequency_data import affine_rows, apply_step
+from ..convex.gamma_search import GammaSearchSettings, search_gamma
+from ..convex.lmi import LmiProgram, affine_realization, exact_gamma
+from ..convex.parametrization import ScaledFilter
+from ..convex.socp import SolverSettings
+from .base import RouteOutcome
+from .socp import ConvexRouteOptions, SocpDetails, choose_poles
+
+__all__ = ["LmiRoute"]
+
+#: Points of the log grid on which the LMI's orthonormal coordinates are built.
+BASIS_GRID_POINTS = 200
+
+
+@dataclass(frozen=True)
+class LmiRoute(ConvexRouteOptions):
+    """Fixed-pole bounded-real LMI (KYP) design, grid-free, with gamma search.
+
+    Parameters
+    ----------
+    warm_start : bool, optional
+        Start the gamma search from the certified SOCP filter at the same poles.
+    (all options of :class:`~qconvex.routes.socp.ConvexRouteOptions`; only the
+    "stacked" formulation exists for the LMI)
+
+    Examples
+    --------
+    >>> from qconvex import InnerLoopProblem, Structure, design, integral_weight, makeweight
+    >>> problem = InnerLoopProblem(integral_weight(0, 1.0), makeweight(0.01, 50.0, 3.0, order=2))
+    >>> result = design(problem, Structure(3, 2, 0), method="lmi", poles="binomial",
+    ...                 bandwidth=20.0)
+    >>> result.gamma > 0
+    True
+    """
+
+    name: ClassVar[str] = "lmi"
+    warm_start: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.formulation != "stacked":
+            raise ValueError("method='lmi' solves the stacked norm of (29) only; "
+                             f"got formulation={self.formulation!r}")
+
+    def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
+        """Fix or choose the poles, then bisect on the KYP SDP; see the module docstring."""
+        if problem.is_frequency_data:
+            raise InvalidWeightError(
+                "method='lmi' needs rational weights (the KYP lemma needs a state-space "
+                "model); these weights are frequency-response data: use method='socp'"
+            )
+        choice = choose_poles(self, problem, structure, deadline)
+        fixed = choice.result
+        denominator = ScaledFilter(structure, fixed.filter.frequency_scale,
+                                   fixed.filter.denominator,
+                                   np.zeros(structure.free_coefficients))
+        omega = frequency_grid(problem, BASIS_GRID_POINTS, self.grid_decades,
+                               include=np.abs(denominator.poles()))
+        transform = affine_rows(problem, denominator, omega).conditioning_transform()
+        system = affine_realization(problem, denominator, transform)
+        program = LmiProgram(system, SolverSettings(max_iterations=self.solver_max_iterations,
+                                                    time_limit=self.solver_time_limit))
+        lower, best = 0.0, None
+        if self.warm_start and fixed.coefficients is not None:
+            best = np.linalg.solve(transform, fixed.filter.free_numerator) \
+                if structure.free_coefficients else np.zeros(0)
+            lower = exact_gamma(problem, denominator, transform, best)
+        search = search_gamma(
+            lambda g: program.solve(g, time_limit=deadline.remaining()),
+            lambda y: exact_gamma(problem, denominator, transform, y),
+            GammaSearchSettings(tolerance=self.tolerance, max_solves=self.max_solves),
+            deadline, lower=lower, best=best,
+        )
+        if search.best is None or search.lower <= 0.0:
+            bracket = GammaBracket(0.0, search.upper)
+            error = TimeLimitError if search.status is Status.TIME_LIMIT else SolverError
+            raise error(
+                f"the LMI gamma search found no verified filter ({search.status.value}: "
+                f"{search.message}; solve statuses {search.outcomes[-3:]})",
+                bracket=bracket, status=search.status,
+            )
+        final = apply_step(denominator, transform @ search.best, free_denominator=False)
+        feasible = [g for g, t in zip(search.gammas, search.peaks) if t <= 1.0]
+        claimed = max(feasible) if feasible else search.lower
+        details = SocpDetails(
+            formulation="lmi", pole_source=choice.source, family=choice.family,
+            bandwidth=choice.bandwidth, poles=tuple(complex(p) for p in final.poles()),
+            gridded_gamma=claimed, grid_size=0, base_grid_size=0, n_refinements=0,
+            certified=True, upper_bound=search.upper, gamma_path=choice.gamma_path,
+            n_pole_updates=choice.n_updates, scan_bandwidths=choice.scan_bandwidths,
+            scan_gammas=choice.scan_gammas,
+            note=f"SOCP at the same poles: verified {fixed.verified_gamma:.6g}",
+        )
+        fixed_poles = choice.source != "bandwidth search" and not choice.n_updates
+        return RouteOutcome(
+            filter=final.coefficients(), claimed_gamma=claimed,
+            upper_bound=search.upper if fixed_poles else None,
+            n_solves=choice.n_solves + search.n_solves, n_iterations=search.n_solves,
+            status=search.status, message=search.message, details=details,
+        )
