@@ -25,6 +25,7 @@ from .problem import InnerLoopProblem
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .routes.base import Route
 from .routes.classical import BesselRoute, BinomialRoute, ButterworthRoute
+from .routes.lmi import LmiRoute
 from .routes.socp import SocpRoute
 from .structure import Structure
 
@@ -32,7 +33,7 @@ __all__ = ["design", "ROUTES", "available_methods"]
 
 #: The design methods by ``method=`` name (read-only).
 ROUTES: Mapping[str, type[Route]] = MappingProxyType({
-    route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute, SocpRoute)
+    route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute, SocpRoute, LmiRoute)
 })
 
 
