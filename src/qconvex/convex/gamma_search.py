@@ -194,8 +194,9 @@ def search_gamma(
     >>> import numpy as np
     >>> def solve(g):  # t*(g) = sqrt(0.01 + (g / 10)^2): optimum 10 sqrt(0.99)
     ...     t = float(np.hypot(0.1, g / 10))
-    ...     return PeakSolution(g, SolveOutcome.SOLVED, t, t, np.array([g / t]), 5, 0.0, "Solved")
-    >>> result = search_gamma(solve, lambda y: float(y[0]), GammaSearchSettings(), Deadline(None))
+    ...     return PeakSolution(g, SolveOutcome.SOLVED, t, t, np.array([max(g, 1.0) / t]), 5, 0.0, "Solved")
+    >>> achieved = lambda y: min(float(y[0]), 10 * 0.99 ** 0.5)  # a filter's true gamma
+    >>> result = search_gamma(solve, achieved, GammaSearchSettings(), Deadline(None))
     >>> result.converged, round(result.lower, 3)
     (True, 9.95)
     """

@@ -1,0 +1,83 @@
+"""Tests of the grid-free LMI route (method="lmi")."""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from qconvex import (
+    InnerLoopProblem,
+    InvalidWeightError,
+    Structure,
+    design,
+    evaluate,
+    family_denominator,
+    frequency_data_weight,
+    integral_weight,
+    makeweight,
+)
+from qconvex.convex.frequency_data import affine_rows
+from qconvex.convex.lmi import affine_realization
+from qconvex.convex.parametrization import ScaledFilter
+from qconvex.norms import hinf_norm
+
+ROBUSTNESS = makeweight(0.01, 50.0, 3.0, order=2)
+
+
+@pytest.mark.parametrize("q, improper", [(0, False), (1, False), (1, True)])
+def test_affine_realization_matches_frequency_rows(q: int, improper: bool) -> None:
+    structure = Structure(5, 2, q)
+    robustness = control.tf([0.02, 0.01], [1.0]) if improper else ROBUSTNESS  # W_TD ~ s
+    problem = InnerLoopProblem(integral_weight(q, 1.0), robustness)
+    denominator = ScaledFilter.from_denominator(family_denominator("butterworth", 5, 30.0), structure)
+    omega = np.logspace(-1, 4, 50)
+    transform = affine_rows(problem, denominator, omega).conditioning_transform()
+    system = affine_realization(problem, denominator, transform)
+    rows = affine_rows(problem, denominator, omega).transformed(transform)
+    y = np.linspace(-0.5, 0.7, structure.free_coefficients)
+    gamma = 3.0
+    response = system.realization(y, gamma).frequency_response(1j * omega / denominator.frequency_scale)
+    u, v, _ = rows.values(y)
+    assert np.allclose(response[:, 0, 0], gamma * u, rtol=1e-9, atol=1e-12)
+    assert np.allclose(response[:, 1, 0], v, rtol=1e-9, atol=1e-12)
+
+
+def test_lmi_norm_is_the_stacked_norm_of_the_evaluator() -> None:
+    structure = Structure(4, 2, 1)
+    problem = InnerLoopProblem(integral_weight(1, 1.0), ROBUSTNESS)
+    result = design(problem, structure, method="lmi", poles="binomial", bandwidth=20.0)
+    gamma = result.gamma
+    denominator = ScaledFilter.from_denominator(result.coefficients.denominator, structure,
+                                                result.coefficients.numerator[2:])
+    zero = ScaledFilter.from_denominator(result.coefficients.denominator, structure)
+    system = affine_realization(problem, zero, np.eye(structure.free_coefficients))
+    norm = hinf_norm(system.realization(denominator.free_numerator, gamma)).value
+    assert norm == pytest.approx(1.0, abs=1e-6)
+    assert evaluate(problem, result.q_filter).gamma == gamma
+
+
+def test_lmi_warm_start_never_loses_to_the_socp() -> None:
+    structure = Structure(5, 2, 1)
+    problem = InnerLoopProblem(integral_weight(1, 1.0), ROBUSTNESS)
+    socp = design(problem, structure, method="socp", poles="bessel", bandwidth=40.0)
+    lmi = design(problem, structure, method="lmi", poles="bessel", bandwidth=40.0)
+    assert lmi.gamma >= socp.gamma * (1 - 1e-9)
+    assert lmi.details.formulation == "lmi"
+    assert lmi.details.grid_size == 0
+
+
+def test_lmi_rejects_frequency_data() -> None:
+    omega = np.logspace(-2, 4, 100)
+    problem = InnerLoopProblem(
+        frequency_data_weight(omega, 1.0 / (1j * omega + 0.01)),
+        frequency_data_weight(omega, control.frequency_response(ROBUSTNESS, omega).complex.ravel()),
+    )
+    with pytest.raises(InvalidWeightError, match="needs rational weights"):
+        design(problem, Structure(3, 2, 0), method="lmi", poles="binomial", bandwidth=20.0)
+
+
+def test_lmi_rejects_separate_formulation() -> None:
+    problem = InnerLoopProblem(integral_weight(0, 1.0), ROBUSTNESS)
+    with pytest.raises(ValueError, match="stacked norm of \\(29\\) only"):
+        design(problem, Structure(3, 2, 0), method="lmi", formulation="separate")

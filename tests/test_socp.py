@@ -1,0 +1,245 @@
+"""Tests of the fixed-pole SOCP route (method="socp") and its building blocks."""
+
+from __future__ import annotations
+
+import math
+
+import control
+import numpy as np
+import pytest
+import scipy.optimize
+
+from qconvex import (
+    Design,
+    InfeasibleError,
+    InnerLoopProblem,
+    InvalidStructureError,
+    SolverError,
+    Status,
+    Structure,
+    design,
+    evaluate,
+    family_denominator,
+    frequency_data_weight,
+    integral_weight,
+    make_q_filter,
+    makeweight,
+)
+from qconvex.convex.gamma_search import GammaSearchSettings, search_gamma
+from qconvex.convex.parametrization import ScaledFilter
+from qconvex.convex.socp import PeakSolution, SolveOutcome
+from qconvex.limits import Deadline
+
+ROBUSTNESS = makeweight(0.01, 50.0, 3.0, order=2)
+
+
+def problem_for(q: int) -> InnerLoopProblem:
+    return InnerLoopProblem(integral_weight(q, 1.0), ROBUSTNESS)
+
+
+def assert_exact_structure(result: Design, structure: Structure) -> None:
+    coefficients = result.coefficients
+    n, k, q = structure.order, structure.relative_degree, structure.internal_model_order
+    assert coefficients.order == n
+    assert coefficients.numerator.size - 1 == n - k
+    # a_i = b_i bit for bit
+    assert np.array_equal(coefficients.numerator[: q + 1], coefficients.denominator[: q + 1])
+    assert coefficients.has_structure(structure)
+    assert np.all(coefficients.poles().real < 0)
+
+
+def brute_force_optimum(problem: InnerLoopProblem, denominator: np.ndarray,
+                        structure: Structure) -> float:
+    """max over the single free coefficient b_1 of the verified gamma (dense scan + refine)."""
+    def gamma(b1: float) -> float:
+        return evaluate(problem, make_q_filter(denominator, [b1], structure)).gamma
+
+    scale = denominator[1]
+    values = np.linspace(-2.0 * scale, 2.0 * scale, 401)
+    values = values[values != 0.0]
+    gammas = np.array([gamma(v) for v in values])
+    best = int(np.argmax(gammas))
+    result = scipy.optimize.minimize_scalar(
+        lambda b: -gamma(b), bounds=(values[max(best - 1, 0)], values[min(best + 1, values.size - 1)]),
+        method="bounded", options={"xatol": 1e-10 * scale})
+    return max(-result.fun, gammas[best])
+
+
+def test_brute_force_one_free_coefficient() -> None:
+    structure = Structure(2, 1, 0)
+    problem = problem_for(0)
+    denominator = family_denominator("binomial", 2, 20.0)
+    optimum = brute_force_optimum(problem, denominator, structure)
+    for method in ("socp", "lmi"):
+        result = design(problem, structure, method=method, denominator=denominator)
+        assert result.gamma == pytest.approx(optimum, rel=2e-3)
+        assert result.gamma <= optimum * (1 + 1e-6)  # cannot beat the enumerated optimum
+        assert_exact_structure(result, structure)
+
+
+@pytest.mark.parametrize("n, k, q", [(3, 1, 0), (4, 2, 0), (4, 2, 1), (5, 2, 2), (6, 3, 1)])
+def test_socp_agrees_with_lmi(n: int, k: int, q: int) -> None:
+    structure = Structure(n, k, q)
+    problem = problem_for(q)
+    socp = design(problem, structure, method="socp", poles="binomial", bandwidth=20.0)
+    lmi = design(problem, structure, method="lmi", poles="binomial", bandwidth=20.0,
+                 warm_start=False)
+    assert socp.gamma == pytest.approx(lmi.gamma, rel=3e-3)
+    # both are bounded by the other's certified upper bound
+    assert socp.gamma <= lmi.bracket.upper * (1 + 1e-6)
+    assert lmi.gamma <= socp.bracket.upper * (1 + 1e-6)
+    for result in (socp, lmi):
+        assert_exact_structure(result, structure)
+        assert result.status is Status.CONVERGED
+
+
+def test_certificate_relation_and_record() -> None:
+    structure = Structure(5, 2, 1)
+    result = design(problem_for(1), structure, method="socp", poles="butterworth", bandwidth=30.0)
+    details = result.details
+    assert details.certified
+    assert details.gridded_gamma >= result.gamma * (1 - 1e-9) or \
+        result.gamma >= details.gridded_gamma * (1 - 1e-3)
+    assert result.gamma >= details.gridded_gamma * (1 - 1e-3)
+    assert result.claimed_gamma == details.gridded_gamma
+    assert details.grid_size < details.base_grid_size
+    assert result.bracket.lower == result.gamma
+    assert result.bracket.upper >= result.gamma
+
+
+def test_certificate_catches_a_coarse_grid() -> None:
+    structure = Structure(6, 2, 1)
+    problem = problem_for(1)
+    options = dict(poles="binomial", bandwidth=40.0, grid_points=15, initial_points=15)
+    uncertified = design(problem, structure, method="socp", max_refinements=1, **options)
+    # on the coarse grid alone the solution violates (29) between grid points
+    assert uncertified.claimed_gamma > uncertified.gamma * 1.01
+    certified = design(problem, structure, method="socp", **options)
+    assert certified.details.n_refinements > 1
+    assert certified.details.grid_size > uncertified.details.grid_size
+    assert certified.gamma >= certified.claimed_gamma * (1 - 1e-3)
+    assert certified.gamma > uncertified.gamma
+
+
+def test_separate_formulation_is_recorded_and_verified() -> None:
+    structure = Structure(4, 2, 1)
+    problem = problem_for(1)
+    stacked = design(problem, structure, method="socp", poles="binomial", bandwidth=20.0)
+    separate = design(problem, structure, method="socp", poles="binomial", bandwidth=20.0,
+                      formulation="separate")
+    assert separate.details.formulation == "separate"
+    # separate cones are a relaxation of the stacked norm: claimed >= stacked optimum,
+    # but the verified (stacked) gamma of its filter cannot beat the stacked design
+    assert separate.claimed_gamma >= stacked.gamma * (1 - 1e-3)
+    assert separate.gamma <= stacked.bracket.upper * (1 + 1e-6)
+    assert separate.evaluation.robustness_norm < 1.0
+
+
+def test_default_search_and_pole_updates_raise_gamma() -> None:
+    structure = Structure(3, 2, 0)
+    problem = problem_for(0)
+    classical = design(problem, Structure(2, 2, 0), method="binomial")
+    result = design(problem, structure, method="socp", families=("binomial",))
+    path = result.details.gamma_path
+    assert result.details.pole_source == "bandwidth search"
+    assert all(b >= a for a, b in zip(path, path[1:]))
+    assert result.gamma >= path[0] * (1 - 1e-3)
+    assert result.gamma > classical.gamma
+    assert_exact_structure(result, structure)
+
+
+def test_frequency_data_weights_use_the_data_grid() -> None:
+    omega = np.logspace(-2, 4, 300)
+    performance = frequency_data_weight(omega, 1.0 / (1j * omega + 0.01))
+    robustness = frequency_data_weight(omega, control.frequency_response(ROBUSTNESS, omega).complex.ravel())
+    problem = InnerLoopProblem(performance, robustness)
+    result = design(problem, Structure(3, 2, 0), method="socp", poles="binomial", bandwidth=20.0)
+    assert not result.details.certified
+    assert "data frequencies" in result.details.note
+    assert not result.evaluation.exact
+    assert result.gamma == pytest.approx(result.claimed_gamma, rel=1e-9)
+
+
+def test_infeasible_poles_raise_with_status() -> None:
+    problem = InnerLoopProblem(integral_weight(0, 1.0), makeweight(0.5, 2.0, 3.0))
+    with pytest.raises(InfeasibleError, match="no filter of .* has \\|\\|W_TD Q\\|\\|_inf < 1") as info:
+        design(problem, Structure(3, 2, 0), method="socp", poles=[-1e4, -1e4, -1e4])
+    assert info.value.status is Status.INFEASIBLE
+    assert info.value.bracket.upper == 0.0
+
+
+def test_failed_solves_return_a_bracket() -> None:
+    with pytest.raises(SolverError, match="no verified filter") as info:
+        design(problem_for(1), Structure(4, 2, 1), method="socp", poles="binomial",
+               bandwidth=20.0, solver_max_iterations=1)
+    assert info.value.status is Status.STALLED
+    assert info.value.bracket is not None and info.value.bracket.lower == 0.0
+    limited = design(problem_for(1), Structure(6, 2, 1), method="socp", poles="binomial",
+                     bandwidth=40.0, max_solves=2)
+    assert limited.status is not Status.CONVERGED
+    assert limited.gamma > 0
+
+
+def test_search_gamma_closed_form_and_failures() -> None:
+    def solve(g: float) -> PeakSolution:  # t*(g) = hypot(0.1, g / 10): optimum 10 sqrt(0.99)
+        t = float(np.hypot(0.1, g / 10.0))
+        return PeakSolution(g, SolveOutcome.SOLVED, t, t, np.array([max(g, 1.0) / t]), 5, 0.0, "Solved")
+
+    optimum = 10 * math.sqrt(0.99)
+    # the filter of a solve achieves g / t, never more than the optimum
+    result = search_gamma(solve, lambda y: min(float(y[0]), optimum),
+                          GammaSearchSettings(tolerance=1e-6), Deadline(None))
+    assert result.converged
+    assert result.lower == pytest.approx(10 * math.sqrt(0.99), rel=1e-6)
+    assert result.lower <= 10 * math.sqrt(0.99) <= result.upper
+    assert result.n_solves <= 8
+
+    def failing(g: float) -> PeakSolution:
+        return PeakSolution(g, SolveOutcome.FAILED, math.nan, None, None, 100, 0.0, "NumericalError")
+
+    stalled = search_gamma(failing, lambda y: 1.0, GammaSearchSettings(), Deadline(None))
+    assert stalled.status is Status.STALLED and stalled.best is None
+    assert "NumericalError" in stalled.outcomes[0]
+
+    def infeasible(g: float) -> PeakSolution:
+        return PeakSolution(g, SolveOutcome.SOLVED, 1.5, 1.5, np.zeros(1), 5, 0.0, "Solved")
+
+    none = search_gamma(infeasible, lambda y: 0.0, GammaSearchSettings(), Deadline(None))
+    assert none.status is Status.INFEASIBLE and none.upper == 0.0
+
+
+def test_round_trip_keeps_details() -> None:
+    result = design(problem_for(1), Structure(4, 2, 1), method="socp", poles="binomial",
+                    bandwidth=20.0)
+    again = Design.from_dict(result.to_dict())
+    assert again.details == result.details
+    assert again.gamma == result.gamma
+
+
+@pytest.mark.parametrize("options, error, match", [
+    (dict(poles="chebyshev"), ValueError, "unknown pole family"),
+    (dict(families=("nope",)), ValueError, "unknown pole family"),
+    (dict(poles=[-1.0, 2.0, -3.0]), InvalidStructureError, "negative real parts"),
+    (dict(poles=[-1.0, -2.0]), InvalidStructureError, "needs n = 3 poles"),
+    (dict(poles=[-1.0 + 1j, -2.0, -3.0]), InvalidStructureError, "conjugate pairs"),
+    (dict(denominator=[1.0, -1.0, 1.0, 1.0]), InvalidStructureError, "must be stable"),
+    (dict(denominator=[1.0, 1.0]), InvalidStructureError, "n \\+ 1 = 4"),
+    (dict(formulation="sum"), ValueError, "formulation must be one of"),
+    (dict(trust_radius=1.5), ValueError, "trust_radius"),
+    (dict(bandwidth=-1.0), ValueError, "bandwidth must be finite"),
+    (dict(tolerance=2.0), ValueError, "tolerance must be in"),
+    (dict(pole_updates=-1), ValueError, "pole_updates"),
+])
+def test_option_errors(options: dict, error: type, match: str) -> None:
+    with pytest.raises(error, match=match):
+        design(problem_for(0), Structure(3, 2, 0), method="socp", **options)
+
+
+def test_scaled_filter_round_trip_is_exact() -> None:
+    structure = Structure(4, 2, 1)
+    denominator = family_denominator("bessel", 4, 300.0)
+    scaled = ScaledFilter.from_denominator(denominator, structure, free_numerator=[2e-3])
+    rebuilt = scaled.coefficients()
+    assert np.array_equal(rebuilt.numerator[:2], rebuilt.denominator[:2])
+    assert rebuilt.numerator[2] == pytest.approx(2e-3, rel=1e-14)
+    assert rebuilt.denominator == pytest.approx(denominator, rel=1e-14)
