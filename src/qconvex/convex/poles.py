@@ -252,6 +252,9 @@ class PoleUpdates:
     message: str = field(default="")
 
 
+#: Factor by which the trust radius shrinks when a pole-update step finds nothing
+#: (at most twice per update).
+STALL_SHRINK = 3.0
 #: Points per decade of the stability grid of a pole update.
 STABILITY_POINTS_PER_DECADE = 30
 #: Decades the stability grid extends beyond the active grid and the poles.
@@ -326,9 +329,15 @@ def _checked_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies:
                   deadline: Deadline) -> tuple[ScaledFilter | None, NDArray, int]:
     """A convex-concave step whose result holds on the base grid (cutting planes)."""
     solves = 0
+    radius = trust_radius
     for _ in range(settings.max_refinements):
         step, spent = _update_step(problem, current, frequencies, settings, settings.search,
-                                   trust_radius, deadline)
+                                   radius, deadline)
+        if step is None and radius > trust_radius / STALL_SHRINK**2 and not deadline.expired():
+            # a stalled or fruitless step: retry once in a smaller trust region
+            radius /= STALL_SHRINK
+            solves += spent
+            continue
         solves += spent
         if step is None or deadline.expired():
             return step, frequencies, solves
