@@ -439,7 +439,13 @@ class DobLoop:
         return self._filter
 
     def with_plant(self, plant: object) -> "DobLoop":
-        """The same Pn, C and Q around another true plant P."""
+        """The same Pn, C and Q around another true plant P.
+
+        Parameters
+        ----------
+        plant : control.TransferFunction or control.StateSpace
+            The true plant P; proper, any zeros and poles.
+        """
         return replace(self, plant=plant)
 
     def without_observer(self) -> "DobLoop":
@@ -529,13 +535,29 @@ class DobLoop:
     # -- time domain (see qconvex.simulation) ------------------------------
 
     def simulate_step_disturbance(self, duration: float, **options: Any) -> "SimulationResult":
-        """Response to a step input disturbance d; see :func:`qconvex.simulation.simulate_step_disturbance`."""
+        """Response to a step input disturbance d; see :func:`qconvex.simulation.simulate_step_disturbance`.
+
+        Parameters
+        ----------
+        duration : float
+            Simulated time (s).
+        **options
+            The keyword arguments of :func:`qconvex.simulation.simulate_step_disturbance`.
+        """
         from .simulation import simulate_step_disturbance
 
         return simulate_step_disturbance(self, duration, **options)
 
     def simulate_sensor_noise(self, duration: float, **options: Any) -> "SimulationResult":
-        """Response to band-limited white sensor noise; see :func:`qconvex.simulation.simulate_sensor_noise`."""
+        """Response to band-limited white sensor noise; see :func:`qconvex.simulation.simulate_sensor_noise`.
+
+        Parameters
+        ----------
+        duration : float
+            Simulated time (s).
+        **options
+            The keyword arguments of :func:`qconvex.simulation.simulate_sensor_noise`.
+        """
         from .simulation import simulate_sensor_noise
 
         return simulate_sensor_noise(self, duration, **options)

@@ -118,6 +118,13 @@ class FilterCoefficients:
     def bandwidth(self, level: float = 2.0**-0.5) -> float:
         """Lowest frequency (rad/s) where |Q(jw)| falls below ``level`` (-3 dB).
 
+        Parameters
+        ----------
+        level : float, optional
+            The magnitude |Q| that defines the bandwidth (default 1/sqrt(2), -3 dB).
+
+        Notes
+        -----
         The search runs on a log grid of 40 points per decade over eight decades
         around the filter's frequency scale, then refines the crossing with Brent's
         method; ``inf`` if |Q| never falls below the level there.
