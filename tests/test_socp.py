@@ -110,7 +110,7 @@ def test_certificate_relation_and_record() -> None:
 def test_certificate_catches_a_coarse_grid() -> None:
     structure = Structure(6, 2, 1)
     problem = problem_for(1)
-    options = dict(poles="binomial", bandwidth=40.0, grid_points=15, initial_points=15)
+    options = dict(poles="binomial", bandwidth=40.0, grid_points=20, initial_points=20)
     uncertified = design(problem, structure, method="socp", max_refinements=1, **options)
     # on the coarse grid alone the solution violates (29) between grid points
     assert uncertified.claimed_gamma > uncertified.gamma * 1.01
