@@ -28,7 +28,7 @@ def test_every_perturbed_plant_is_covered_by_the_uncertainty_weight(case):
     nominal = case.nominal_plant(1j * OMEGA)
     bound = np.abs(case.uncertainty_weight(1j * OMEGA))
     for plant, label in zip(case.perturbed_plants, case.perturbation_labels):
-        delta = np.abs(plant(1j * OMEGA) / nominal - 1.0)
+        delta = np.abs(case.plant_response(plant, OMEGA) / nominal - 1.0)
         assert np.all(delta <= bound), label
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import control
+import numpy as np
 
 from ..problem import InnerLoopProblem
 from ..structure import Structure
@@ -55,6 +56,10 @@ class BenchmarkCase:
         W_C = performance_margin * W_SD; exceeds sup |1/(1 + L)| so (27) holds.
     relative_degree : int
         Relative degree of Pn, the smallest admissible k.
+    delay : float
+        Input-output delay (s) of the true and perturbed plants, e.g. computation and
+        hold of a sampled servo.  The rational plants are delay-free; use
+        :meth:`plant_response` for responses that include it.
     """
 
     name: str
@@ -70,7 +75,13 @@ class BenchmarkCase:
     sensitivity_crossover: float
     performance_margin: float
     relative_degree: int
+    delay: float = 0.0
     notes: str = field(default="")
+
+    def plant_response(self, plant: control.TransferFunction, omega: np.ndarray) -> np.ndarray:
+        """P(jw) e^(-jw delay) of a true or perturbed plant at frequencies omega (rad/s)."""
+        omega = np.asarray(omega, dtype=float)
+        return plant(1j * omega) * np.exp(-1j * omega * self.delay)
 
     def sensitivity_weight(self, internal_model_order: int) -> control.TransferFunction:
         """W_SD of (19): (w_s / s)^(q+1), exact integrators."""

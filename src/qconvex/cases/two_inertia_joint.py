@@ -13,18 +13,22 @@ Model (all load-side quantities referred to the motor side by 1/100^2):
 
 and its rigid-body part (Ks -> infinity) Pn = Kt / ((Jm + Jl) s^2 + (Dm + Dl) s),
 relative degree 2.  The resonance is near 110-120 rad/s.  The perturbation set
-scales the load inertia by {0.7, 1, 1.5} (payload) and the stiffness by {0.8, 1, 1.2}.
+scales the load inertia by {0.7, 1, 1.5} (payload) and the stiffness by {0.8, 1, 1.2};
+every plant also carries a delay of 0.2 ms (computation and zero-order hold of a
+sampled servo: the multiplicative error then reaches 2.6 near pi / 0.2 ms).
 
 The weights were fitted by hand on a dense grid (their bounds are checked in the
-test suite, on continuous frequency where the check is a norm):
+test suite):
 
-* W_T = 0.7 s (s + 130) / (s^2 + 26.4 s + 12100) covers |P/Pn - 1| of the whole
-  perturbation set with a margin of at least 1.15;
+* W_T = 0.7 s (s + 130) (s/1500 + 1) / ((s^2 + 25.92 s + 11664)(s/7500 + 1)) covers
+  |P e^(-s Td) / Pn - 1| of the whole perturbation set with a margin of at least 1.15;
 * C = (0.025 s + 0.0625) / (0.03125 s + 1), a filtered PD with crossover near
-  8 rad/s; ||W_T T0||_inf = 0.34 < 1 (the precondition of section 2.3);
-* W_TD = 0.8 s (s + 175) / (s^2 + 13.2 s + 12100) >= 1.1 / E(w), so (23) holds
-  strictly (the sharp peak at the resonance is what makes this case hard for
-  classical filters);
+  8 rad/s; ||W_T T0||_inf = 0.36 < 1 (the precondition of section 2.3);
+* W_TD = W_E (1 + s/2000)^2 with W_E = 0.8 s (s + 164.5) (s/1500 + 1) /
+  ((s^2 + 12.72 s + 11236)(s/7500 + 1)) >= 1.1 / E(w), so (23) holds strictly; the
+  sharp peak at the resonance is what makes this case hard for classical filters,
+  and the factor (1 + s/2000)^2 (improper by k = 2, allowed since W_TD Q stays
+  proper) makes Q roll off at 40 dB/decade above 2000 rad/s for sensor noise (25);
 * W_SD = (1/s)^(q+1) and W_C = 1.2 W_SD, since sup |1/(1 + L)| = 1.13 < 1.2 (27).
 """
 
@@ -47,6 +51,10 @@ LOAD_DAMPING = 12.0
 SHAFT_STIFFNESS = 1.12e4
 SHAFT_DAMPING = 18.5
 TORQUE_CONSTANT = 0.372
+#: Computation and hold delay of the sampled servo (s).
+DELAY = 2e-4
+#: Above this frequency (rad/s) W_TD asks Q to roll off like 1/s^2 (sensor noise).
+NOISE_CORNER = 2000.0
 
 
 def elastic_joint_plant(
@@ -92,9 +100,12 @@ def two_inertia_joint() -> BenchmarkCase:
         perturbed_plants=plants,
         perturbation_labels=labels,
         controller=(0.025 * s + 0.0625) / (0.03125 * s + 1),
-        uncertainty_weight=0.7 * s * (s + 130) / (s**2 + 26.4 * s + 12100),
-        robustness_weight=0.8 * s * (s + 175) / (s**2 + 13.2 * s + 12100),
+        uncertainty_weight=0.7 * s * (s + 130) * (s / 1500 + 1)
+        / ((s**2 + 25.92 * s + 11664) * (s / 7500 + 1)),
+        robustness_weight=0.8 * s * (s + 164.5) * (s / 1500 + 1) * (s / NOISE_CORNER + 1) ** 2
+        / ((s**2 + 12.72 * s + 11236) * (s / 7500 + 1)),
         sensitivity_crossover=1.0,
         performance_margin=1.2,
         relative_degree=2,
+        delay=DELAY,
     )
