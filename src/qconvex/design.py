@@ -153,7 +153,7 @@ def _verify_structure(route: Route, structure: Structure, coefficients) -> None:
     problems = []
     if coefficients.relative_degree != k:
         problems.append(f"relative degree {coefficients.relative_degree} != k = {k}")
-    if coefficients.internal_model_order < q:
+    if route.honours_internal_model and coefficients.internal_model_order < q:
         problems.append(f"a_i = b_i holds only for i <= {coefficients.internal_model_order} < q = {q}")
     if route.honours_order and coefficients.order != structure.order:
         problems.append(f"order {coefficients.order} != n = {structure.order}")

@@ -68,10 +68,16 @@ class Route(abc.ABC):
     requires_classical_structure : bool
         Whether the method only fits structures with n = k + q (no free numerator
         coefficient), as the classical filters.
+    honours_internal_model : bool
+        Whether the returned filter has a_i = b_i for i <= q (the regularised
+        H-infinity filter of (8) does not; its design reports the q it has).
+    Either flag may be overridden by an instance property (read as
+    ``route.honours_order``), when it depends on the route's options.
     """
 
     name: ClassVar[str]
     honours_order: ClassVar[bool] = True
+    honours_internal_model: ClassVar[bool] = True
     requires_classical_structure: ClassVar[bool] = False
 
     @abc.abstractmethod
