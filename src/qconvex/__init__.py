@@ -47,6 +47,7 @@ from .errors import (
 )
 from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
+from .hinf import HinfLimit, hinf_limit
 from .problem import InnerLoopProblem
 from .qfilter import FilterCoefficients, make_q_filter
 from .results import Design, GammaBracket, SolverStatistics, Status
@@ -84,6 +85,8 @@ __all__ = [
     "makeweight",
     "integral_weight",
     "frequency_data_weight",
+    "hinf_limit",
+    "HinfLimit",
     "design_from_dict",
     "design_from_json",
     "QconvexError",

@@ -25,6 +25,7 @@ from .problem import InnerLoopProblem
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .routes.base import Route
 from .routes.classical import BesselRoute, BinomialRoute, ButterworthRoute
+from .routes.hinf import HinfRoute
 from .routes.lmi import LmiRoute
 from .routes.socp import SocpRoute
 from .structure import Structure
@@ -33,7 +34,8 @@ __all__ = ["design", "ROUTES", "available_methods"]
 
 #: The design methods by ``method=`` name (read-only).
 ROUTES: Mapping[str, type[Route]] = MappingProxyType({
-    route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute, SocpRoute, LmiRoute)
+    route.name: route for route in (BinomialRoute, ButterworthRoute, BesselRoute, SocpRoute, LmiRoute,
+                                    HinfRoute)
 })
 
 
@@ -80,7 +82,9 @@ def design(
         Omega(n, k, q) of (2).
     method : str
         One of :func:`available_methods`: ``"binomial"``, ``"butterworth"``,
-        ``"bessel"`` (classical filters tuned by bandwidth; they need n = k + q).
+        ``"bessel"`` (classical filters tuned by bandwidth; they need n = k + q),
+        ``"hinf"`` (the paper's H-infinity synthesis, full order unless
+        ``reduce_order=True``; :class:`qconvex.routes.hinf.HinfRoute`).
     **options
         Settings of the method's route (see its class, e.g.
         :class:`qconvex.routes.classical.ClassicalRoute`); every route takes

@@ -31,10 +31,11 @@ FORMAT_VERSION = 1
 def detail_types() -> dict[str, type[RouteDetails]]:
     """The route detail classes known to the reader, by class name."""
     from .routes.classical import ClassicalDetails
+    from .routes.hinf import HinfDetails
     from .routes.socp import SocpDetails
 
     types: dict[str, type[RouteDetails]] = {"RouteDetails": RouteDetails}
-    for cls in (ClassicalDetails, SocpDetails):
+    for cls in (ClassicalDetails, SocpDetails, HinfDetails):
         types[cls.__name__] = cls
     return types
 

@@ -1,0 +1,166 @@
+"""The physical limit: the full-order H-infinity optimum of (29) for a relative degree.
+
+With a stable pseudo plant the H-infinity synthesis ranges over every stable Q of
+relative degree >= k, so its optimum bounds the gamma of any fixed-order filter of
+Omega(n, k, q) (DESIGN.md section 1).  :func:`hinf_limit` runs the H-infinity route
+at full order and returns both ends of what is known:
+
+* ``gamma``: the verified gamma of (29) that the full-order Q reaches on the user's
+  original problem (exact integrators), from :func:`qconvex.evaluate`;
+* ``upper``: the smallest gamma the Riccati test declared infeasible for the
+  *relaxed* problem (see below), an upper bound on gamma for every stable Q of
+  relative degree >= k on the original problem.
+
+What ``upper`` bounds, precisely
+--------------------------------
+The relaxed problem is (6) with the pseudo plant 1/(s/p + 1)^e, e = max(excess of
+W_TD, 0) <= k, no control-effort row, and W_C regularised as in (8),
+|W_C,lambda(jw)| <= |W_C(jw)|.  Its Q = P~ Y range over all stable Q of relative
+degree >= e, a superset of those of relative degree >= k, and any Q feasible for
+the original problem at gamma is feasible for the regularised one.  Hence the
+optimum of (29) over stable Q of relative degree >= k, and with it the gamma of
+every filter in every Omega(n, k, q), is < ``upper`` (up to the numerical accuracy
+of the Riccati test, whose verdicts are trusted only outside noise; see
+:mod:`qconvex.hinf.riccati`).  When W_TD is strictly proper and W_C strictly proper
+the relaxed problem has D12 = 0 and no certified bound exists: ``upper`` then falls
+back to the synthesis problem's bound and ``upper_certified`` is False.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..problem import InnerLoopProblem
+from ..results import Design, SolverStatistics
+from ..structure import Structure
+from ..weights import RationalWeight
+
+__all__ = ["HinfLimit", "hinf_limit"]
+
+
+@dataclass(frozen=True, repr=False)
+class HinfLimit:
+    """The full-order H-infinity optimum of (29) for one relative degree.
+
+    Attributes
+    ----------
+    gamma : float
+        Verified gamma of (29) of the full-order Q (``design.gamma``).
+    upper : float or None
+        Upper bound on gamma over all stable Q of relative degree >= k on the
+        original problem (see the module notes); None if no rejected gamma was found.
+    upper_certified : bool
+        True when ``upper`` is the relaxed (certified) bound; False when it is the
+        synthesis problem's bound (with the control-effort row), which bounds that
+        problem only.
+    claimed_gamma : float
+        The Riccati optimum of the synthesis problem (largest gamma accepted).
+    relative_degree : int
+        k.
+    internal_model_order : int
+        q of the structure used (q + 1 = number of integrators of W_C, at least 0).
+    design : Design
+        The Design of the full-order Q.
+    statistics : SolverStatistics
+        Time, Riccati tests, status of the search.
+    """
+
+    gamma: float
+    upper: float | None
+    upper_certified: bool
+    claimed_gamma: float
+    relative_degree: int
+    internal_model_order: int
+    design: Design
+    statistics: SolverStatistics
+
+    @property
+    def gap(self) -> float | None:
+        """(upper - gamma) / upper: how far the verified figure is from the bound."""
+        if self.upper is None or self.upper == 0:
+            return None
+        return (self.upper - self.gamma) / self.upper
+
+    def summary(self) -> str:
+        """A short table."""
+        rows = [
+            ("relative degree k, q", f"{self.relative_degree}, {self.internal_model_order}"),
+            ("gamma (verified)", f"{self.gamma:.7g}"),
+            ("gamma (Riccati claim)", f"{self.claimed_gamma:.7g}"),
+            ("upper bound", "-" if self.upper is None else
+             f"{self.upper:.7g} ({'certified' if self.upper_certified else 'synthesis problem'})"),
+            ("full order", str(self.design.coefficients.order)),
+            ("time", f"{self.statistics.wall_time:.3g} s"),
+            ("status", self.statistics.status.value),
+        ]
+        width = max(len(name) for name, _ in rows)
+        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+    def __repr__(self) -> str:
+        upper = "None" if self.upper is None else f"{self.upper:.6g}"
+        return (f"HinfLimit(k={self.relative_degree}, gamma={self.gamma:.6g}, upper={upper}, "
+                f"claimed_gamma={self.claimed_gamma:.6g})")
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+def hinf_limit(
+    problem: InnerLoopProblem,
+    relative_degree: int,
+    internal_model_order: int | None = None,
+    **options: object,
+) -> HinfLimit:
+    """The full-order H-infinity optimum of (29): the upper limit for relative degree k.
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+        Rational weights W_C (q + 1 integrators, or none) and W_TD.
+    relative_degree : int
+        k >= 1.
+    internal_model_order : int, optional
+        q; default: (number of integrators of W_C) - 1, at least 0.
+    **options
+        Options of :class:`qconvex.routes.hinf.HinfRoute` (``reduce_order`` is not
+        accepted: the limit is the full-order filter).
+
+    Returns
+    -------
+    HinfLimit
+
+    Raises
+    ------
+    InfeasibleError, SolverError, TimeLimitError
+        As :func:`qconvex.design` with ``method="hinf"`` (they carry the bracket).
+    TypeError
+        For ``reduce_order`` or an unknown option.
+
+    Examples
+    --------
+    >>> import control
+    >>> from qconvex import InnerLoopProblem, hinf_limit
+    >>> s = control.tf("s")
+    >>> limit = hinf_limit(InnerLoopProblem(2 / s, 0.05 * s), relative_degree=1)
+    >>> abs(limit.gamma - 10.0) < 1e-3 and limit.upper >= 10.0
+    True
+    """
+    from ..design import design  # deferred: qconvex.design imports the route that imports this package
+
+    if "reduce_order" in options:
+        raise TypeError("hinf_limit returns the full-order filter; reduce_order is not an option")
+    performance = problem.performance
+    if internal_model_order is None:
+        integrators = performance.integrators if isinstance(performance, RationalWeight) else 0
+        internal_model_order = max(integrators - 1, 0)
+    k, q = int(relative_degree), int(internal_model_order)
+    structure = Structure(k + q, k, q)
+    result = design(problem, structure, method="hinf", **options)
+    details = result.details
+    certified = getattr(details, "relaxed_upper", None)
+    upper = certified if certified is not None else getattr(details, "riccati_upper", None)
+    return HinfLimit(
+        gamma=result.gamma, upper=upper, upper_certified=certified is not None,
+        claimed_gamma=float(result.claimed_gamma), relative_degree=k, internal_model_order=q,
+        design=result, statistics=result.statistics,
+    )

@@ -1,0 +1,220 @@
+"""The Riccati test of the pseudo-loop problem (6) and its controller, in descriptor form.
+
+For the generalised plant of :mod:`qconvex.hinf.generalized_plant` the measurement
+is y = w and A is stable, so the controller can rebuild the state exactly and the
+problem is a full-information H-infinity problem: one Riccati equation decides.
+
+Notes
+-----
+With B = [B1 B2], D = [D11 D12], R = D'D - diag(1, 0), S = C1' D, the level-1 problem
+is solvable iff (Glover & Doyle 1988; Zhou, Doyle & Glover, Robust and Optimal
+Control, ch. 16-17)
+
+1. nabla = R11 - R12 R21 / R22 < 0 (the feedthrough condition), and
+2. A'X + XA - (XB + S) R^-1 (B'X + S') + C1'C1 = 0 has a stabilising X >= 0.
+
+X is read off the stable deflating subspace [U1; U2] of the extended Hamiltonian
+pencil (the form SciPy's ``solve_continuous_are`` uses, with its symplectic
+balancing): X = U2 U1^-1.  Near the optimal gamma U1 becomes singular (X blows up,
+one controller pole runs to infinity), which is where the controller built from
+X explicitly loses all accuracy.  Here X is never formed:
+
+* X >= 0 iff U1' U2 = U1' X U1 >= 0 (a congruence); its smallest eigenvalue,
+  relative to its norm, is the test's ``margin``: it is continuous in gamma and
+  crosses zero linearly at the optimum (measured), so the verdict is reliable down
+  to a margin of :data:`RICCATI_NOISE`.
+* with [w*; u*] = F x, F = G U1^-1, G = -R^-1 (B'U2 + S'U1), completing the square
+  gives d/dt(x'Xx) + |z|^2 - |w|^2 = nabla |w - w*|^2 + R22 |u - u* + (R21/R22)(w - w*)|^2,
+  so every controller u = u* + (phi - R21/R22)(w - w*) with phi^2 < -nabla / R22
+  meets the bound; phi = 0 is the central one.  As x = U1 xi, the closed loop from
+  w to v = P~ u is the descriptor system
+
+      U1 xi' = (A U1 + B2 G_x) xi + (B1 + B2 F_w) w,   v = (Cv U1 + Dv G_x) xi + Dv F_w w,
+
+  with G_x = G_u - (phi - R21/R22) G_w and F_w = phi - R21/R22: no inverse of U1.
+
+The central controller has F_w = -R21/R22 = -(D12'D12)^-1 D12'D11, which is 0 when
+D12'D11 = 0: then Y is strictly proper and Q = P~ Y has relative degree rel(P~) + 1.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import ArrayLike, NDArray
+
+from .generalized_plant import PlantMatrices
+
+__all__ = ["DescriptorFilter", "RiccatiTest", "riccati_test", "RICCATI_NOISE",
+           "NONCENTRAL_FRACTION"]
+
+#: Margins (relative smallest eigenvalue of U1'U2) below this are numerical noise:
+#: a thousand times the unit roundoff (measured noise at the optimum: 1e-16..1e-14).
+RICCATI_NOISE = 1e3 * np.finfo(float).eps
+#: phi / sqrt(-nabla / R22) of the non-central controller (any value in (0, 1) meets
+#: the bound at the same gamma; one half keeps away from both ends).
+NONCENTRAL_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class DescriptorFilter:
+    """Q = c (s' e - a)^-1 b + d in the scaled variable s' = s / w0.
+
+    Attributes
+    ----------
+    e, a, b, c : ndarray
+        Descriptor matrices (e = U1 is invertible away from the optimum).
+    d : float
+        Feedthrough.
+    frequency_scale : float
+        w0 in rad/s.
+    """
+
+    e: NDArray[np.float64]
+    a: NDArray[np.float64]
+    b: NDArray[np.float64]
+    c: NDArray[np.float64]
+    d: float
+    frequency_scale: float
+
+    @property
+    def n_states(self) -> int:
+        """Number of (descriptor) states."""
+        return int(self.a.shape[0])
+
+    def response(self, omega: ArrayLike) -> NDArray[np.complex128]:
+        """Q(j omega) for omega in rad/s (for checks)."""
+        values = []
+        for point in np.atleast_1d(np.asarray(omega, dtype=float)) / self.frequency_scale:
+            x = np.linalg.solve(1j * point * self.e - self.a, self.b)
+            values.append((self.c @ x)[0, 0] + self.d)
+        return np.array(values)
+
+
+@dataclass(frozen=True)
+class RiccatiTest:
+    """The verdict of the Riccati test at one gamma.
+
+    Attributes
+    ----------
+    gamma : float
+        The performance scaling tested.
+    feasible : bool
+        True when a controller meeting the level-1 bound exists (margin above noise).
+    certain : bool
+        Whether the verdict is outside numerical noise (an infeasible verdict with
+        ``certain`` is what makes gamma an upper bound).
+    reason : str
+        "feasible", "feedthrough condition", "imaginary-axis eigenvalues",
+        "X not positive semidefinite", "at the boundary" or "QZ reordering failed".
+    margin : float
+        lambda_min(U1'U2) / ||U1'U2|| (nan when the pencil test failed first).
+    filter : DescriptorFilter or None
+        The closed-loop Q when feasible.
+    """
+
+    gamma: float
+    feasible: bool
+    certain: bool
+    reason: str
+    margin: float
+    filter: DescriptorFilter | None = None
+
+
+def _failure(gamma: float, reason: str, certain: bool, margin: float = math.nan) -> RiccatiTest:
+    return RiccatiTest(gamma, False, certain, reason, margin)
+
+
+def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int):
+    """Balanced, compressed extended pencil; returns (U1, U2, eigenvalues) or a reason."""
+    size = 2 * n + m
+    magnitude = np.abs(h) + np.abs(j)
+    np.fill_diagonal(magnitude, 0.0)
+    _, (scale, _) = scipy.linalg.matrix_balance(magnitude, separate=True, permute=False)
+    # Symplectic balancing (Benner): diag(D, D^-1) on the Hamiltonian part keeps the
+    # stable subspace Lagrangian; powers of two, so no rounding.
+    exponent = np.log2(scale)
+    half = np.round((exponent[n:2 * n] - exponent[:n]) / 2.0)
+    scale = 2.0 ** np.concatenate([half, -half, exponent[2 * n:]])
+    elementwise = scale[:, None] / scale[None, :]
+    h, j = h * elementwise, j * elementwise
+    # Deflate the m infinite eigenvalues (the R block) by a QR step.
+    q, _ = np.linalg.qr(h[:, 2 * n:], mode="complete")
+    compressor = q[:, m:].T
+    hc, jc = compressor @ h[:, :2 * n], compressor @ j[:, :2 * n]
+    try:
+        _, _, alpha, beta, _, z = scipy.linalg.ordqz(hc, jc, sort="lhp", output="real",
+                                                   check_finite=False)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eigenvalues = alpha / beta
+    stable = int(np.sum(np.isfinite(eigenvalues) & (eigenvalues.real < 0.0)))
+    undo = 1.0 / scale[:size - m]
+    u1 = z[:n, :n] * undo[:n, None]
+    u2 = z[n:2 * n, :n] * undo[n:2 * n, None]
+    return u1, u2, stable
+
+
+def riccati_test(plant: PlantMatrices, central: bool = True) -> RiccatiTest:
+    """Decide whether the level-1 problem is solvable at ``plant.gamma``; build Q if so.
+
+    Parameters
+    ----------
+    plant : PlantMatrices
+        The generalised plant at one gamma.
+    central : bool, optional
+        Build the central controller (phi = 0) or the non-central one with
+        phi = NONCENTRAL_FRACTION * sqrt(-nabla / R22), whose nonzero feedthrough
+        gives Q the relative degree rel(P~) exactly.
+
+    Returns
+    -------
+    RiccatiTest
+        With ``filter`` set when feasible.
+
+    Notes
+    -----
+    See the module docstring for the conditions and the descriptor controller.
+    """
+    a, b1, b2, c1 = plant.a, plant.b1, plant.b2, plant.c1
+    n, m = a.shape[0], 2
+    b = np.hstack([b1, b2])
+    d = np.hstack([plant.d11, plant.d12])
+    r = d.T @ d - np.diag([1.0, 0.0])
+    s = c1.T @ d
+    if not r[1, 1] > 0.0:
+        return _failure(plant.gamma, "D12 rank deficient", True)
+    nabla = r[0, 0] - r[0, 1] * r[1, 0] / r[1, 1]
+    if not nabla < 0.0:
+        return _failure(plant.gamma, "feedthrough condition", True)
+    zeros = np.zeros((n, n))
+    h = np.block([[a, zeros, b], [-c1.T @ c1, -a.T, -s], [s.T, b.T, r]])
+    j = scipy.linalg.block_diag(np.eye(2 * n), np.zeros((m, m)))
+    result = _stable_subspace(h, j, n, m)
+    if result is None:
+        return _failure(plant.gamma, "QZ reordering failed", False)
+    u1, u2, stable = result
+    if stable != n:
+        return _failure(plant.gamma, "imaginary-axis eigenvalues", True)
+    product = u1.T @ u2
+    product = 0.5 * (product + product.T)
+    size = float(np.linalg.norm(product, 2))
+    margin = float(np.linalg.eigvalsh(product)[0] / size) if size > 0 else 0.0
+    if margin <= -RICCATI_NOISE:
+        return _failure(plant.gamma, "X not positive semidefinite", True, margin)
+    if margin < RICCATI_NOISE:
+        return _failure(plant.gamma, "at the boundary", False, margin)
+    g = -np.linalg.solve(r, b.T @ u2 + s.T @ u1)
+    g_w, g_u = g[0:1], g[1:2]
+    phi = 0.0 if central else NONCENTRAL_FRACTION * math.sqrt(-nabla / r[1, 1])
+    shift = phi - r[1, 0] / r[1, 1]
+    g_x = g_u - shift * g_w
+    descriptor = DescriptorFilter(
+        e=u1, a=a @ u1 + b2 @ g_x, b=b1 + b2 * shift, c=plant.cv @ u1 + plant.dv * g_x,
+        d=float(plant.dv * shift), frequency_scale=plant.frequency_scale,
+    )
+    return RiccatiTest(plant.gamma, True, True, "feasible", margin, descriptor)

@@ -1,0 +1,590 @@
+"""The "max gamma" of (1)/(29): a bounded gamma search with verified candidates.
+
+Three steps, each bounded in steps and time:
+
+1. **Boundary.**  The Riccati test of :mod:`qconvex.hinf.riccati` is monotone in
+   gamma (larger gamma weights W_C more).  Starting from ``initial_gamma`` the
+   search multiplies or divides by ``bracket_factor`` until it holds a feasible
+   ``lower`` and a rejected ``upper`` gamma (at most ``max_bracket_steps`` steps),
+   then bisects log(gamma) until upper / lower - 1 <= ``gamma_tolerance``.  Every
+   Riccati test costs one QZ decomposition of a 2 n x 2 n pencil (about 1 ms for
+   n = 6 on the reference machine), so the whole search takes a few tens of ms.
+2. **Candidates.**  The filter is built slightly inside the boundary, at
+   gamma_s = lower (1 - backoff 10^j), j = 0, 1, ...: at the boundary itself U1 is
+   singular and one pole of Q is at infinity (measured: the fastest pole of Q grows
+   like 1 / (lower - gamma_s)).  Each candidate is turned into coefficients
+   (:mod:`qconvex.hinf.internal_model`), checked for its relative degree and
+   internal model, and evaluated on the user's original problem with
+   :func:`qconvex.evaluate`; the search stops at the first candidate whose verified
+   gamma is within ``acceptance`` of gamma_s and returns the best one.
+3. **Certified bound.**  The same boundary search on the *relaxed* problem (pseudo
+   plant of relative degree e = max(excess of W_TD, 0), no control-effort row) gives
+   the smallest gamma the Riccati test rejects for all stable Q of relative degree
+   >= e on the regularised problem: since |W_C,lambda| <= |W_C| it bounds every
+   stable Q of relative degree >= k on the original problem too.
+
+Nothing here trusts the solver's success flag alone: a gamma counts as reached only
+through a verified filter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InvalidStructureError
+from ..evaluation import evaluate
+from ..limits import Deadline, DeadlineExpired
+from ..problem import InnerLoopProblem
+from ..qfilter import FilterCoefficients
+from ..results import Status
+from ..structure import Structure
+from .generalized_plant import GeneralizedPlant, build_generalized_plant, rational_weights
+from .internal_model import CandidateError, filter_roots, integrator_filter, regularised_filter
+from .pseudo_plant import (PseudoPlant, default_pseudo_plant, inverse_magnitude,
+                           pseudo_plant_relative_degree, validate_pseudo_plant)
+from .riccati import RiccatiTest, riccati_test
+
+__all__ = [
+    "SearchSettings",
+    "BoundarySearch",
+    "Candidate",
+    "SynthesisSetup",
+    "SynthesisResult",
+    "riccati_boundary",
+    "setup_synthesis",
+    "synthesize",
+    "REGULARISATION_RATIO",
+    "EFFORT_CORNER_RATIO",
+    "INTERNAL_MODELS",
+]
+
+#: Default lambda of (8) as a fraction of the lowest characteristic frequency.
+#: Measured on the two-inertia joint (q = 2): the gap between the Riccati gamma and
+#: the verified gamma of (10) fell from 2.2e-2 (ratio 1e-2) to 1.5e-5 (ratio 1e-5);
+#: with balancing, ratios down to 1e-5 kept the Riccati verdicts consistent.
+REGULARISATION_RATIO = 1e-5
+#: The control-effort row eps u reaches |W_TD| at EFFORT_CORNER_RATIO times the
+#: highest characteristic frequency.  Measured (two-inertia joint, q = 2): the
+#: Riccati optimum moved by 0.07 % from its eps -> 0 limit at this ratio (0.7 % at
+#: a ten times smaller ratio), and smaller eps made the verified gamma worse again.
+EFFORT_CORNER_RATIO = 1e3
+#: Internal-model treatments: (10) with integrators, or the regularised Q of (8).
+INTERNAL_MODELS = ("integrators", "regularised")
+#: Points of the log grid used to locate the 0 dB crossing of W_TD (initial gamma).
+_CROSSING_GRID_POINTS = 400
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """Bounds of the gamma search (see the module docstring).
+
+    Attributes
+    ----------
+    gamma_bracket : tuple of float or None
+        Initial (low, high) guess; the search widens it if needed.
+    gamma_tolerance : float
+        Relative width upper / lower - 1 at which the bisection stops.
+    bracket_factor : float
+        Step factor of the bracket search.
+    max_bracket_steps : int
+        Steps allowed to find a feasible and a rejected gamma.
+    max_tests : int
+        Riccati tests allowed in one boundary search.
+    backoff : float
+        First relative distance of the candidate gamma below the boundary.
+    max_backoff_steps : int
+        Candidates tried (backoff grows tenfold each time).
+    acceptance : float
+        A candidate whose verified gamma is within this relative distance of its
+        synthesis gamma ends the candidate loop.
+    """
+
+    gamma_bracket: tuple[float, float] | None = None
+    gamma_tolerance: float = 1e-7
+    bracket_factor: float = 10.0
+    max_bracket_steps: int = 30
+    max_tests: int = 120
+    backoff: float = 1e-4
+    max_backoff_steps: int = 4
+    acceptance: float = 1e-3
+
+
+@dataclass(frozen=True)
+class BoundarySearch:
+    """Result of the Riccati boundary search.
+
+    Attributes
+    ----------
+    lower : float or None
+        Largest gamma the Riccati test accepted (None: none accepted).
+    upper : float or None
+        Smallest gamma it rejected with certainty (an upper bound on the optimum of
+        the searched problem); None if no rejection was certain.
+    rejected : float or None
+        Smallest gamma rejected for any reason (including numerical noise).
+    tests : int
+        Riccati tests run.
+    status : Status
+        CONVERGED, ITERATION_LIMIT, TIME_LIMIT or INFEASIBLE (nothing accepted).
+    message : str
+        Details.
+    """
+
+    lower: float | None
+    upper: float | None
+    rejected: float | None
+    tests: int
+    status: Status
+    message: str
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One verified attempt: the filter built at ``synthesis_gamma``.
+
+    Attributes
+    ----------
+    synthesis_gamma : float
+        gamma_s of the Riccati solution used.
+    verified_gamma : float
+        gamma of (29) from :func:`qconvex.evaluate` on the original problem (0 if
+        the candidate failed).
+    filter : FilterCoefficients or None
+        The filter (None if it could not be built).
+    message : str
+        Why it failed, or "".
+    fastest_pole : float
+        Largest pole magnitude of the synthesised Q (rad/s; nan if unknown).
+    moved_zeros : tuple of complex
+        Zeros of 1 - Q moved to s = 0 by (10) (rad/s).
+    """
+
+    synthesis_gamma: float
+    verified_gamma: float
+    filter: FilterCoefficients | None
+    message: str
+    fastest_pole: float = math.nan
+    moved_zeros: tuple[complex, ...] = field(default=())
+
+
+@dataclass(frozen=True)
+class SynthesisSetup:
+    """The resolved settings of one synthesis (defaults filled in).
+
+    Attributes
+    ----------
+    plant : GeneralizedPlant
+        The generalised plant of (6).
+    central : bool
+        Whether the central controller is used (else the non-central one).
+    relative_degree, internal_model_order : int
+        k and q of the structure.
+    internal_model : str
+        "integrators" ((10)) or "regularised".
+    initial_gamma : float
+        Where the bracket search starts.
+    """
+
+    plant: GeneralizedPlant
+    central: bool
+    relative_degree: int
+    internal_model_order: int
+    internal_model: str
+    initial_gamma: float
+
+
+@dataclass(frozen=True)
+class SynthesisResult:
+    """Everything the gamma search found.
+
+    Attributes
+    ----------
+    setup : SynthesisSetup
+        The settings used.
+    boundary : BoundarySearch
+        The Riccati boundary of the synthesis problem.
+    candidates : tuple of Candidate
+        Every candidate tried, in order.
+    best : Candidate or None
+        The candidate with the largest verified gamma (None if none verified).
+    relaxed : BoundarySearch or None
+        The boundary of the relaxed problem (certified upper bound), if computed.
+    status : Status
+        How the search ended.
+    message : str
+        Details.
+    """
+
+    setup: SynthesisSetup
+    boundary: BoundarySearch
+    candidates: tuple[Candidate, ...]
+    best: Candidate | None
+    relaxed: BoundarySearch | None
+    status: Status
+    message: str
+
+    @property
+    def riccati_tests(self) -> int:
+        """Riccati tests run in all searches (candidates included)."""
+        relaxed = self.relaxed.tests if self.relaxed is not None else 0
+        return self.boundary.tests + relaxed + len(self.candidates)
+
+    @property
+    def certified_upper(self) -> float | None:
+        """Upper bound on every stable Q of relative degree >= k (original problem)."""
+        return self.relaxed.upper if self.relaxed is not None else None
+
+
+def _frequency_scale(problem: InnerLoopProblem) -> float:
+    corners = problem.characteristic_frequencies()
+    if corners.size == 0:
+        return 1.0
+    return float(np.exp(np.mean(np.log(corners))))
+
+
+def _initial_gamma(problem: InnerLoopProblem, w0: float) -> float:
+    """1 / |W_C(j w_t)| at the first 0 dB crossing w_t of W_TD (w0 if none).
+
+    Problem (29) forces |Q| < 1 where |W_TD| > 1, so there |1 - Q| is of order one
+    and gamma of order 1 / |W_C|: a starting point within a decade or two.
+    """
+    low, high = problem.frequency_band(2.0)
+    omega = np.logspace(np.log10(low), np.log10(high), _CROSSING_GRID_POINTS)
+    above = np.flatnonzero(np.abs(problem.robustness.response(omega)) >= 1.0)
+    crossing = float(omega[above[0]]) if above.size else w0
+    performance = abs(problem.performance.response(np.array([crossing]))[0])
+    if not (np.isfinite(performance) and performance > 0):
+        return 1.0
+    return 1.0 / performance
+
+
+def _control_effort(problem: InnerLoopProblem, pseudo_plant: PseudoPlant) -> float:
+    """eps with eps |P~^-1(j w_eps)| = max(|W_TD(j w_top)|, |W_TD(j w_eps)|)."""
+    corners = problem.characteristic_frequencies()
+    top = float(corners[-1]) if corners.size else 1.0
+    corner = EFFORT_CORNER_RATIO * top
+    level = max(abs(problem.robustness.response(np.array([top]))[0]),
+                abs(problem.robustness.response(np.array([corner]))[0]))
+    return float(level / inverse_magnitude(pseudo_plant, np.array([corner]))[0])
+
+
+def setup_synthesis(
+    problem: InnerLoopProblem,
+    structure: Structure,
+    *,
+    pseudo_plant: object = None,
+    pseudo_plant_pole: float | None = None,
+    regularisation: float | None = None,
+    control_effort: float | None = None,
+    frequency_scale: float | None = None,
+    internal_model: str = "integrators",
+    gamma_bracket: tuple[float, float] | None = None,
+) -> SynthesisSetup:
+    """Resolve the defaults and build the generalised plant of (6).
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+    structure : Structure
+        k and q are used; n is not.
+    pseudo_plant : control.TransferFunction, optional
+        A user P~ (stable, minimum phase) of relative degree k - 1 (central
+        controller) or k (non-central controller).  Default: 1/(s/p + 1)^kp with kp
+        from :func:`~qconvex.hinf.pseudo_plant.pseudo_plant_relative_degree`.
+    pseudo_plant_pole : float, optional
+        p of the default P~ (rad/s); default: the frequency scale.
+    regularisation : float, optional
+        lambda of (8) (rad/s); default REGULARISATION_RATIO x lowest corner.
+    control_effort : float, optional
+        eps; default from EFFORT_CORNER_RATIO when W_TD P~ is strictly proper, else 0.
+    frequency_scale : float, optional
+        w0 (rad/s); default: geometric mean of the characteristic frequencies.
+    internal_model : {"integrators", "regularised"}
+        (10) or the regularised Q.
+    gamma_bracket : tuple of float, optional
+        Initial guess; its geometric mean starts the search.
+
+    Raises
+    ------
+    InvalidStructureError
+        For an unusable pseudo plant, or W_C with 0 < r < q + 1 integrators under
+        the (10) treatment.
+    InvalidWeightError
+        For frequency-data weights.
+    ValueError
+        For invalid option values.
+    """
+    performance, robustness = rational_weights(problem)
+    k, q = structure.relative_degree, structure.internal_model_order
+    if internal_model not in INTERNAL_MODELS:
+        raise ValueError(f"internal_model must be one of {INTERNAL_MODELS}, got {internal_model!r}")
+    r = performance.integrators
+    if internal_model == "integrators" and 0 < r < q + 1:
+        raise InvalidStructureError(
+            f"W_C has {r} integrator(s) but {structure} needs q + 1 = {q + 1}: (10) turns the "
+            "regularised integrators of W_C into the q + 1 zeros of 1 - Q at s = 0, so W_C "
+            f"must carry q + 1 integral factors; use integral_weight({q}, ...) or q = {r - 1}"
+        )
+    w0 = _positive("frequency_scale", frequency_scale) if frequency_scale is not None \
+        else _frequency_scale(problem)
+    corners = problem.characteristic_frequencies()
+    lowest = float(corners[0]) if corners.size else w0
+    lam = _positive("regularisation", regularisation) if regularisation is not None \
+        else REGULARISATION_RATIO * lowest
+    performance_biproper = performance.excess == 0 and performance.integrators == 0
+    if pseudo_plant is None:
+        kp, central = pseudo_plant_relative_degree(k, robustness.excess, performance_biproper)
+        pole = _positive("pseudo_plant_pole", pseudo_plant_pole) if pseudo_plant_pole is not None else w0
+        plant_model = default_pseudo_plant(kp, pole)
+    else:
+        if pseudo_plant_pole is not None:
+            raise ValueError("give either pseudo_plant or pseudo_plant_pole, not both")
+        plant_model = validate_pseudo_plant(pseudo_plant)
+        kp = plant_model.relative_degree
+        central_possible = kp >= 1 or not performance_biproper
+        if kp == k - 1 and central_possible:
+            central = True
+        elif kp == k:
+            central = False
+        else:
+            raise InvalidStructureError(
+                f"pseudo_plant has relative degree {kp}; for {structure} it needs k - 1 = {k - 1} "
+                f"(central controller{'' if central_possible else ', impossible with a biproper W_C'}) "
+                f"or k = {k} (non-central controller)"
+            )
+    if control_effort is None:
+        strictly_proper = robustness.excess < kp
+        effort = _control_effort(problem, plant_model) if strictly_proper else 0.0
+    else:
+        if not (np.isfinite(control_effort) and control_effort >= 0):
+            raise ValueError(f"control_effort must be finite and >= 0, got {control_effort!r}")
+        effort = float(control_effort)
+    plant = build_generalized_plant(problem, plant_model, w0, lam if r else None, effort)
+    if gamma_bracket is not None:
+        low, high = _bracket(gamma_bracket)
+        initial = math.sqrt(low * high)
+    else:
+        initial = _initial_gamma(problem, w0)
+    return SynthesisSetup(plant, central, k, q, internal_model, initial)
+
+
+def _positive(name: str, value: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)) \
+            or not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
+    return float(value)
+
+
+def _bracket(bracket: tuple[float, float]) -> tuple[float, float]:
+    try:
+        low, high = (float(v) for v in bracket)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"gamma_bracket must be (low, high), got {bracket!r}") from error
+    if not (np.isfinite(low) and np.isfinite(high) and 0 < low < high):
+        raise ValueError(f"gamma_bracket must satisfy 0 < low < high, got {bracket!r}")
+    return low, high
+
+
+class _Tester:
+    """Counts Riccati tests, tracks the bracket and enforces the limits."""
+
+    def __init__(self, plant: GeneralizedPlant, central: bool, max_tests: int,
+                 deadline: Deadline) -> None:
+        self.plant, self.central = plant, central
+        self.max_tests, self.deadline = max_tests, deadline
+        self.tests = 0
+        self.lower: float | None = None
+        self.upper: float | None = None
+        self.rejected: float | None = None
+
+    def __call__(self, gamma: float) -> bool:
+        self.deadline.check()
+        if self.tests >= self.max_tests:
+            raise _TestBudget()
+        self.tests += 1
+        result = riccati_test(self.plant.matrices(gamma), self.central)
+        if result.feasible:
+            self.lower = gamma if self.lower is None else max(self.lower, gamma)
+            return True
+        self.rejected = gamma if self.rejected is None else min(self.rejected, gamma)
+        if result.certain:
+            self.upper = gamma if self.upper is None else min(self.upper, gamma)
+        return False
+
+
+class _TestBudget(Exception):
+    """Internal: the Riccati test budget is spent."""
+
+
+def riccati_boundary(
+    plant: GeneralizedPlant,
+    central: bool,
+    initial_gamma: float,
+    settings: SearchSettings,
+    deadline: Deadline,
+    known_feasible: float | None = None,
+) -> BoundarySearch:
+    """Bracket and bisect the largest gamma the Riccati test accepts.
+
+    Parameters
+    ----------
+    plant : GeneralizedPlant
+    central : bool
+        Passed to :func:`~qconvex.hinf.riccati.riccati_test` (the verdict does not
+        depend on it).
+    initial_gamma : float
+        Start of the bracket search.
+    settings : SearchSettings
+    deadline : Deadline
+    known_feasible : float, optional
+        A gamma known to be feasible (used as the lower end at once).
+
+    Returns
+    -------
+    BoundarySearch
+        Never raises on limits: the status says which limit stopped it.
+    """
+    tester = _Tester(plant, central, settings.max_tests, deadline)
+    factor = settings.bracket_factor
+    if settings.gamma_bracket is not None:
+        first = _bracket(settings.gamma_bracket)
+    else:
+        first = (initial_gamma,)
+    status, message = Status.CONVERGED, ""
+    try:
+        if known_feasible is not None:
+            tester(known_feasible)
+        for gamma in first:
+            tester(gamma)
+        steps = 0
+        while tester.lower is None and steps < settings.max_bracket_steps:
+            tester(min(first) / factor ** (steps + 1))
+            steps += 1
+        steps = 0
+        while tester.lower is not None and tester.rejected is None \
+                and steps < settings.max_bracket_steps:
+            tester(tester.lower * factor)
+            steps += 1
+        if tester.lower is None:
+            return BoundarySearch(None, tester.upper, tester.rejected, tester.tests, Status.INFEASIBLE,
+                                  f"the Riccati test rejected every gamma down to "
+                                  f"{min(first) / factor ** steps:.3g}")
+        if tester.rejected is None:
+            return BoundarySearch(tester.lower, None, None, tester.tests, Status.ITERATION_LIMIT,
+                                  f"no rejected gamma up to {tester.lower:.3g} after "
+                                  f"{settings.max_bracket_steps} bracket steps: the optimum "
+                                  "looks unbounded (does W_TD limit the bandwidth of Q?)")
+        while True:
+            if tester.rejected <= tester.lower:
+                status = Status.STALLED
+                message = (f"inconsistent Riccati verdicts: gamma {tester.rejected:.8g} rejected "
+                           f"at or below the accepted {tester.lower:.8g}")
+                break
+            if tester.rejected / tester.lower - 1.0 <= settings.gamma_tolerance:
+                break
+            tester(math.sqrt(tester.lower * tester.rejected))
+    except DeadlineExpired as stop:
+        status, message = Status.TIME_LIMIT, str(stop)
+    except _TestBudget:
+        status, message = Status.ITERATION_LIMIT, f"max_tests={settings.max_tests} Riccati tests spent"
+    if tester.lower is None:
+        return BoundarySearch(None, tester.upper, tester.rejected, tester.tests,
+                              Status.INFEASIBLE if status is Status.CONVERGED else status,
+                              message or "no gamma accepted")
+    return BoundarySearch(tester.lower, tester.upper, tester.rejected, tester.tests, status, message)
+
+
+def _candidate(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float) -> Candidate:
+    """Build and verify the filter of the Riccati solution at ``gamma``."""
+    test: RiccatiTest = riccati_test(setup.plant.matrices(gamma), setup.central)
+    if not test.feasible or test.filter is None:
+        return Candidate(gamma, 0.0, None, f"Riccati test: {test.reason}")
+    try:
+        roots = filter_roots(test.filter, setup.relative_degree)
+        if setup.internal_model == "integrators":
+            coefficients, moved = integrator_filter(roots, setup.internal_model_order)
+        else:
+            coefficients, moved = regularised_filter(roots), np.zeros(0)
+    except CandidateError as error:
+        return Candidate(gamma, 0.0, None, str(error))
+    fastest = roots.fastest_pole()
+    moved_zeros = tuple(complex(z) for z in moved)
+    if coefficients.relative_degree != setup.relative_degree:
+        return Candidate(gamma, 0.0, None,
+                         f"relative degree {coefficients.relative_degree} != k = "
+                         f"{setup.relative_degree}", fastest, moved_zeros)
+    evaluation = evaluate(problem, coefficients)
+    message = "" if evaluation.feasible else evaluation.message
+    return Candidate(gamma, evaluation.gamma, coefficients, message, fastest, moved_zeros)
+
+
+def _relaxed_plant(problem: InnerLoopProblem, setup: SynthesisSetup) -> GeneralizedPlant | None:
+    """The plant whose Riccati bound covers every stable Q of relative degree >= k."""
+    performance, robustness = rational_weights(problem)
+    plant = setup.plant
+    excess = max(robustness.excess, 0)
+    if plant.control_effort == 0.0 and plant.pseudo_plant.relative_degree == excess:
+        return plant
+    biproper_wc = performance.excess == 0 and performance.integrators == 0
+    if robustness.excess < 0 and not biproper_wc:
+        return None  # D12 = 0 without an effort row: no certified bound
+    relaxed = default_pseudo_plant(excess, plant.pseudo_plant.pole or plant.frequency_scale)
+    try:
+        return build_generalized_plant(problem, relaxed, plant.frequency_scale,
+                                       plant.regularisation, 0.0)
+    except (InvalidStructureError, ValueError):
+        return None
+
+
+def synthesize(
+    problem: InnerLoopProblem,
+    setup: SynthesisSetup,
+    settings: SearchSettings,
+    deadline: Deadline,
+    certify_upper: bool = True,
+) -> SynthesisResult:
+    """Run the boundary search, the verified candidates and the certified bound.
+
+    Returns
+    -------
+    SynthesisResult
+        ``best`` is None when no candidate passed verification (the caller raises
+        with the bracket); limits end the search with the best result so far.
+    """
+    boundary = riccati_boundary(setup.plant, setup.central, setup.initial_gamma, settings, deadline)
+    candidates: list[Candidate] = []
+    status, message = boundary.status, boundary.message
+    if boundary.lower is not None:
+        try:
+            for step in range(settings.max_backoff_steps):
+                fraction = settings.backoff * 10.0**step
+                if fraction >= 1.0:
+                    break
+                deadline.check()
+                gamma = boundary.lower * (1.0 - fraction)
+                candidate = _candidate(problem, setup, gamma)
+                candidates.append(candidate)
+                if candidate.verified_gamma >= (1.0 - settings.acceptance) * gamma:
+                    break
+        except DeadlineExpired as stop:
+            status, message = Status.TIME_LIMIT, str(stop)
+    verified = [c for c in candidates if c.filter is not None and c.verified_gamma > 0.0]
+    best = max(verified, key=lambda c: c.verified_gamma) if verified else None
+    relaxed = None
+    if certify_upper and boundary.lower is not None and not deadline.expired():
+        relaxed_plant = _relaxed_plant(problem, setup)
+        if relaxed_plant is not None:
+            relaxed_settings = SearchSettings(
+                gamma_tolerance=settings.gamma_tolerance, bracket_factor=settings.bracket_factor,
+                max_bracket_steps=settings.max_bracket_steps, max_tests=settings.max_tests,
+            )
+            relaxed = riccati_boundary(relaxed_plant, True, boundary.lower, relaxed_settings,
+                                       deadline, known_feasible=boundary.lower)
+    if best is None and status is Status.CONVERGED:
+        status = Status.SOLVER_FAILED
+        message = "no candidate passed verification: " + "; ".join(
+            f"gamma_s={c.synthesis_gamma:.6g}: {c.message or 'gamma 0'}" for c in candidates)
+    return SynthesisResult(setup, boundary, tuple(candidates), best, relaxed, status, message)
