@@ -48,6 +48,9 @@ CANCELLATION_TOLERANCE = 1e-8
 #: Largest relative imaginary part accepted in the gain of Q and in real
 #: polynomials built from conjugate-closed root sets.
 REALNESS_TOLERANCE = 1e-6
+#: A "finite" zero of the Rosenbrock pencil this many times above the largest pole
+#: is a numerically infinite eigenvalue (measured: 3.7e16 against poles below 400).
+INFINITE_ZERO_RATIO = 1e8
 #: The gain of Q is fixed at s' = GAIN_POINT (s = j w0, the middle of the band).
 GAIN_POINT = 1j
 
@@ -107,8 +110,9 @@ def filter_roots(descriptor: DescriptorFilter, relative_degree: int) -> FilterRo
     descriptor : DescriptorFilter
         Q in s' (d must be 0: Q is strictly proper).
     relative_degree : int
-        The expected relative degree k of Q; the n - k smallest finite zeros of the
-        Rosenbrock pencil are kept (the others are numerically infinite).
+        The expected relative degree k of Q.  Zeros of the Rosenbrock pencil above
+        INFINITE_ZERO_RATIO times the largest pole count as infinite; of the
+        others the n - k smallest are kept.
 
     Raises
     ------
@@ -129,6 +133,7 @@ def filter_roots(descriptor: DescriptorFilter, relative_degree: int) -> FilterRo
     pencil = np.block([[a, b], [c, np.zeros((1, 1))]])
     mass = scipy.linalg.block_diag(e, np.zeros((1, 1)))
     zeros = _finite(scipy.linalg.eigvals(pencil, mass))
+    zeros = zeros[np.abs(zeros) <= INFINITE_ZERO_RATIO * np.max(np.abs(poles))]
     expected = n - relative_degree
     if zeros.size < expected:
         raise CandidateError(

@@ -10,13 +10,14 @@ Three steps, each bounded in steps and time:
    Riccati test costs one QZ decomposition of a 2 n x 2 n pencil (about 1 ms for
    n = 6 on the reference machine), so the whole search takes a few tens of ms.
 2. **Candidates.**  The filter is built slightly inside the boundary, at
-   gamma_s = lower (1 - backoff 10^j), j = 0, 1, ...: at the boundary itself U1 is
+   gamma_s = lower (1 - backoff g^j), j = 0, 1, ... (g = BACKOFF_GROWTH): at the boundary itself U1 is
    singular and one pole of Q is at infinity (measured: the fastest pole of Q grows
    like 1 / (lower - gamma_s)).  Each candidate is turned into coefficients
    (:mod:`qconvex.hinf.internal_model`), checked for its relative degree and
    internal model, and evaluated on the user's original problem with
    :func:`qconvex.evaluate`; the search stops at the first candidate whose verified
-   gamma is within ``acceptance`` of gamma_s and returns the best one.
+   gamma is within ``acceptance`` of gamma_s, or once the verified gamma falls
+   again, and returns the best one.
 3. **Certified bound.**  The same boundary search on the *relaxed* problem (pseudo
    plant of relative degree e = max(excess of W_TD, 0), no control-effort row) gives
    the smallest gamma the Riccati test rejects for all stable Q of relative degree
@@ -71,6 +72,10 @@ REGULARISATION_RATIO = 1e-5
 #: Riccati optimum moved by 0.07 % from its eps -> 0 limit at this ratio (0.7 % at
 #: a ten times smaller ratio), and smaller eps made the verified gamma worse again.
 EFFORT_CORNER_RATIO = 1e3
+#: Growth of the backoff from one candidate to the next.  Measured (q = 2, k = 1):
+#: the verified gamma first rises with the backoff (the runaway pole of Q comes
+#: down from ~1e7 rad/s) and then falls with it; tenfold steps overshot the peak.
+BACKOFF_GROWTH = math.sqrt(10.0)
 #: Internal-model treatments: (10) with integrators, or the regularised Q of (8).
 INTERNAL_MODELS = ("integrators", "regularised")
 #: Points of the log grid used to locate the 0 dB crossing of W_TD (initial gamma).
@@ -96,7 +101,7 @@ class SearchSettings:
     backoff : float
         First relative distance of the candidate gamma below the boundary.
     max_backoff_steps : int
-        Candidates tried (backoff grows tenfold each time).
+        Candidates tried (the backoff grows by BACKOFF_GROWTH each time).
     acceptance : float
         A candidate whose verified gamma is within this relative distance of its
         synthesis gamma ends the candidate loop.
@@ -108,8 +113,8 @@ class SearchSettings:
     max_bracket_steps: int = 30
     max_tests: int = 120
     backoff: float = 1e-4
-    max_backoff_steps: int = 4
-    acceptance: float = 1e-3
+    max_backoff_steps: int = 8
+    acceptance: float = 2e-4
 
 
 @dataclass(frozen=True)
@@ -559,8 +564,9 @@ def synthesize(
     status, message = boundary.status, boundary.message
     if boundary.lower is not None:
         try:
+            best_so_far = 0.0
             for step in range(settings.max_backoff_steps):
-                fraction = settings.backoff * 10.0**step
+                fraction = settings.backoff * BACKOFF_GROWTH**step
                 if fraction >= 1.0:
                     break
                 deadline.check()
@@ -569,6 +575,9 @@ def synthesize(
                 candidates.append(candidate)
                 if candidate.verified_gamma >= (1.0 - settings.acceptance) * gamma:
                     break
+                if 0.0 < candidate.verified_gamma < best_so_far:
+                    break  # past the peak: more backoff only loses gamma
+                best_so_far = max(best_so_far, candidate.verified_gamma)
         except DeadlineExpired as stop:
             status, message = Status.TIME_LIMIT, str(stop)
     verified = [c for c in candidates if c.filter is not None and c.verified_gamma > 0.0]

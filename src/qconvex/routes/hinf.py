@@ -167,7 +167,7 @@ class HinfRoute(Route):
     backoff : float, optional
         First relative distance below the Riccati boundary at which Q is built.
     max_backoff_steps : int, optional
-        Candidates tried (the backoff grows tenfold each time).
+        Candidates tried (the backoff grows by sqrt(10) each time).
     acceptance : float, optional
         Relative gap between verified and synthesis gamma that ends the candidates.
     certify_upper : bool, optional
@@ -190,8 +190,8 @@ class HinfRoute(Route):
     max_bracket_steps: int = 30
     max_iterations: int = 120
     backoff: float = 1e-4
-    max_backoff_steps: int = 4
-    acceptance: float = 1e-3
+    max_backoff_steps: int = 8
+    acceptance: float = 2e-4
     certify_upper: bool = True
     time_limit: float | None = 10.0
 
