@@ -27,9 +27,14 @@ Numerical choices (measured in ``benchmarks/hinf_table.py`` and the tests):
 * [P~; W_TD P~] is realised jointly and made minimal (SLICOT TB01PD), so the
   shared poles of P~ appear once;
 * at each gamma the triple (A, [B1 B2], [C1; Cv]) is balanced by a diagonal
-  similarity (SLICOT TB01ID).  Without it the Riccati test was unusable for q >= 1
-  (random verdicts near the optimum, lambda = 1e-3); with it the verdicts are
-  consistent down to lambda = 1e-5 times the lowest corner frequency.
+  similarity (SLICOT TB01ID), on top of the symplectic balancing of the Hamiltonian
+  pencil in :mod:`qconvex.hinf.riccati`.  Measured on the two-inertia joint
+  (``benchmarks/hinf_table.py``, section C): with neither, the Riccati boundary
+  came out at 24.3 instead of 1831 (q = 1) and 0.0029 instead of 41497 (q = 2);
+  with the pencil balancing alone the verdicts were right but the filter built from
+  the stable subspace was not (complex gain, i.e. inconsistent roots, for q >= 1);
+  with TB01ID the verdicts and the filters were right down to lambda = 1e-7 times
+  the lowest corner frequency.
 * D12 = [0; (W_TD P~)(inf); eps] must have full rank (SLICOT's assumption (A2)).
   When W_TD P~ is strictly proper a control-effort row eps u is added: it is the
   weight eps |P~^-1| on |Q| (since u = Y w = (Q / P~) w), negligible below its

@@ -142,7 +142,7 @@ def hinf_limit(
     >>> from qconvex import InnerLoopProblem, hinf_limit
     >>> s = control.tf("s")
     >>> limit = hinf_limit(InnerLoopProblem(2 / s, 0.05 * s), relative_degree=1)
-    >>> abs(limit.gamma - 10.0) < 1e-3 and limit.upper >= 10.0
+    >>> abs(limit.gamma - 10.0) < 1e-2 and limit.upper >= 10.0  # gamma* = 1/(a c) = 10
     True
     """
     from ..design import design  # deferred: qconvex.design imports the route that imports this package

@@ -128,19 +128,21 @@ def _failure(gamma: float, reason: str, certain: bool, margin: float = math.nan)
     return RiccatiTest(gamma, False, certain, reason, margin)
 
 
-def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int):
-    """Balanced, compressed extended pencil; returns (U1, U2, eigenvalues) or a reason."""
+def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int, balance: bool):
+    """Balanced, compressed extended pencil; returns (U1, U2, stable count) or None."""
     size = 2 * n + m
-    magnitude = np.abs(h) + np.abs(j)
-    np.fill_diagonal(magnitude, 0.0)
-    _, (scale, _) = scipy.linalg.matrix_balance(magnitude, separate=True, permute=False)
-    # Symplectic balancing (Benner): diag(D, D^-1) on the Hamiltonian part keeps the
-    # stable subspace Lagrangian; powers of two, so no rounding.
-    exponent = np.log2(scale)
-    half = np.round((exponent[n:2 * n] - exponent[:n]) / 2.0)
-    scale = 2.0 ** np.concatenate([half, -half, exponent[2 * n:]])
-    elementwise = scale[:, None] / scale[None, :]
-    h, j = h * elementwise, j * elementwise
+    scale = np.ones(size)
+    if balance:
+        magnitude = np.abs(h) + np.abs(j)
+        np.fill_diagonal(magnitude, 0.0)
+        _, (scale, _) = scipy.linalg.matrix_balance(magnitude, separate=True, permute=False)
+        # Symplectic balancing (Benner): diag(D, D^-1) on the Hamiltonian part keeps the
+        # stable subspace Lagrangian; powers of two, so no rounding.
+        exponent = np.log2(scale)
+        half = np.round((exponent[n:2 * n] - exponent[:n]) / 2.0)
+        scale = 2.0 ** np.concatenate([half, -half, exponent[2 * n:]])
+        elementwise = scale[:, None] / scale[None, :]
+        h, j = h * elementwise, j * elementwise
     # Deflate the m infinite eigenvalues (the R block) by a QR step.
     q, _ = np.linalg.qr(h[:, 2 * n:], mode="complete")
     compressor = q[:, m:].T
@@ -159,7 +161,7 @@ def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int):
     return u1, u2, stable
 
 
-def riccati_test(plant: PlantMatrices, central: bool = True) -> RiccatiTest:
+def riccati_test(plant: PlantMatrices, central: bool = True, balance: bool = True) -> RiccatiTest:
     """Decide whether the level-1 problem is solvable at ``plant.gamma``; build Q if so.
 
     Parameters
@@ -170,6 +172,8 @@ def riccati_test(plant: PlantMatrices, central: bool = True) -> RiccatiTest:
         Build the central controller (phi = 0) or the non-central one with
         phi = NONCENTRAL_FRACTION * sqrt(-nabla / R22), whose nonzero feedthrough
         gives Q the relative degree rel(P~) exactly.
+    balance : bool, optional
+        Symplectic balancing of the pencil (switch off only to measure its effect).
 
     Returns
     -------
@@ -194,7 +198,7 @@ def riccati_test(plant: PlantMatrices, central: bool = True) -> RiccatiTest:
     zeros = np.zeros((n, n))
     h = np.block([[a, zeros, b], [-c1.T @ c1, -a.T, -s], [s.T, b.T, r]])
     j = scipy.linalg.block_diag(np.eye(2 * n), np.zeros((m, m)))
-    result = _stable_subspace(h, j, n, m)
+    result = _stable_subspace(h, j, n, m, balance)
     if result is None:
         return _failure(plant.gamma, "QZ reordering failed", False)
     u1, u2, stable = result

@@ -63,14 +63,17 @@ __all__ = [
 ]
 
 #: Default lambda of (8) as a fraction of the lowest characteristic frequency.
-#: Measured on the two-inertia joint (q = 2): the gap between the Riccati gamma and
-#: the verified gamma of (10) fell from 2.2e-2 (ratio 1e-2) to 1.5e-5 (ratio 1e-5);
-#: with balancing, ratios down to 1e-5 kept the Riccati verdicts consistent.
+#: Measured on the two-inertia joint, q = 2 (benchmark section C): relative gap
+#: between the Riccati gamma and the verified gamma of (10) 2.4e-2, 2.5e-3, 4.1e-4,
+#: 2.4e-4 for ratios 1e-2, 1e-3, 1e-4, 1e-5, and no further change down to 1e-7
+#: (the rest is the backoff); the Riccati verdicts stayed consistent throughout.
 REGULARISATION_RATIO = 1e-5
 #: The control-effort row eps u reaches |W_TD| at EFFORT_CORNER_RATIO times the
-#: highest characteristic frequency.  Measured (two-inertia joint, q = 2): the
-#: Riccati optimum moved by 0.07 % from its eps -> 0 limit at this ratio (0.7 % at
-#: a ten times smaller ratio), and smaller eps made the verified gamma worse again.
+#: highest characteristic frequency.  Measured (two-inertia joint, q = 2, benchmark
+#: section C): at this ratio (eps = 1.5e-4) the Riccati claim is 0.065 % below the
+#: certified bound and the verified gamma 0.025 % below the best seen (eps = 1e-7),
+#: whose filter however has its fastest pole at 4e8 rad/s instead of 1.8e6 rad/s;
+#: eps = 1e-2 costs 4 %.
 EFFORT_CORNER_RATIO = 1e3
 #: Growth of the backoff from one candidate to the next.  Measured (q = 2, k = 1):
 #: the verified gamma first rises with the backoff (the runaway pole of Q comes
