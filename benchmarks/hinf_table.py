@@ -229,6 +229,38 @@ def section_c():
            "verified gamma"), rows)
 
 
+def section_c_descriptor():
+    print("Controller from the explicit X = U2 U1^-1 (A + B2 F with F = G U1^-1) against the\n"
+          "descriptor form (E = U1), two_inertia_joint, q = 1: verified gamma of (10) built at\n"
+          "boundary x (1 - backoff):\n")
+    from qconvex.hinf.riccati import riccati_test
+
+    case = load_case("two_inertia_joint")
+    problem = case.inner_loop_problem(1)
+    setup = setup_synthesis(problem, Structure(3, 2, 1))
+    plant = setup.plant
+    low, high = 1e-3, 1e7
+    for _ in range(80):
+        middle = math.sqrt(low * high)
+        low, high = (middle, high) if riccati_test(plant.matrices(middle)).feasible else (low, middle)
+    rows = []
+    for backoff in (1e-2, 1e-4, 1e-6, 1e-8, 1e-10):
+        test = riccati_test(plant.matrices(low * (1 - backoff)))
+        f = test.filter
+        inverse = np.linalg.inv(f.e)
+        explicit = DescriptorFilter(np.eye(f.n_states), f.a @ inverse, f.b, f.c @ inverse, f.d,
+                                    f.frequency_scale)
+        cells = [f"{backoff:.0e}", f"{np.linalg.cond(f.e):.1e}"]
+        for descriptor in (f, explicit):
+            try:
+                roots = filter_roots(descriptor, 2)
+                cells.append(f"{evaluate(problem, integrator_filter(roots, 1)[0]).gamma:.7g}")
+            except (CandidateError, ValueError) as error:
+                cells.append(f"failed: {str(error)[:36]}")
+        rows.append(tuple(cells))
+    table(("backoff", "cond(U1)", "verified, descriptor", "verified, explicit X"), rows)
+
+
 def _twelve_state_problem():
     """W_C: 3 integrators x 2nd-order roll-off (5 states); W_TD: two resonance peaks and
     a high-pass (6 states); P~ of relative degree 1: 12 states in all."""
@@ -275,6 +307,7 @@ def main() -> int:
     section_a()
     section_b()
     section_c()
+    section_c_descriptor()
     section_d()
     return 0
 
