@@ -19,7 +19,6 @@ Every gamma printed as "verified" comes from qconvex.evaluate on the user's prob
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import statistics
 import sys

@@ -281,6 +281,15 @@ class HinfRoute(Route):
                 hsv = reduced.hankel_singular_values
                 pole_set, pole_scale = reduced.pole_set, reduced.pole_scale
                 coefficients = reduced.filter
+        notes = [message] if message else []
+        if coefficients.order != structure.order:
+            notes.append(f"full-order Q of order {coefficients.order}: the structure's n = "
+                         f"{structure.order} is not honoured (reduce_order=True reduces it)")
+        if self.internal_model == "regularised":
+            notes.append(f"regularised filter of (8): a_i = b_i holds only for i <= "
+                         f"{coefficients.internal_model_order}, not for i <= q = "
+                         f"{structure.internal_model_order}")
+        message = "; ".join(notes)
         details = HinfDetails(
             pseudo_plant=result.setup.plant.pseudo_plant.describe(),
             pseudo_plant_relative_degree=result.setup.plant.pseudo_plant.relative_degree,
