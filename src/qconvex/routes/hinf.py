@@ -73,8 +73,11 @@ class HinfDetails(RouteDetails):
         States of the generalised plant of (6).
     synthesis_gamma : float
         gamma at which the returned Q was synthesised (slightly inside the boundary).
-    riccati_lower, riccati_upper : float
-        Largest accepted and smallest rejected gamma of the synthesis problem.
+    riccati_lower : float
+        Largest gamma the Riccati test accepted for the synthesis problem (the claim).
+    riccati_upper : float or None
+        Smallest gamma it rejected with certainty (outside numerical noise): an upper
+        bound for the synthesis problem, which has the control-effort row.
     relaxed_upper : float or None
         Certified upper bound (relaxed problem), also ``design.bracket.upper``.
     internal_model : str
@@ -300,7 +303,7 @@ class HinfRoute(Route):
             generalized_plant_order=result.setup.plant.n_states,
             synthesis_gamma=best.synthesis_gamma,
             riccati_lower=float(result.boundary.lower),
-            riccati_upper=result.boundary.rejected,
+            riccati_upper=result.boundary.upper,
             relaxed_upper=result.certified_upper,
             internal_model=self.internal_model,
             moved_zeros=best.moved_zeros,
