@@ -372,16 +372,11 @@ def _performance_realization(
     When W_C s^j0 is improper (a biproper W_C with integrators) it gets e poles at
     s' = -1 and R / N the factor (s' + 1)^e, as the W_TD Q row does.
     """
-    r = weight.integrators
-    zeros = np.concatenate([weight.zeros / w0, np.zeros(j0 - r)])
-    extra = max(zeros.size - weight.poles.size, 0)
-    poles = np.concatenate([weight.poles / w0, -np.ones(extra)])
-    # W_C(w0 s') (w0 s')^j0 = gain w0^(nz + j0 - r - np) prod(s' - z/w0) s'^(j0 - r) / prod(s' - p/w0)
-    gain = weight.gain * w0 ** (weight.zeros.size + j0 - r - weight.poles.size)
+    weight_part, extra = weight.power_realization(w0, j0)
     reduced = polynomial.scale_variable(coefficients.sensitivity_numerator()[j0:], w0)
     filter_part = companion(np.convolve(reduced, _binomial_row(extra)),
                             polynomial.scale_variable(coefficients.denominator, w0))
-    return series([zpk_cascade(zeros, poles, gain), filter_part])
+    return series([weight_part, filter_part])
 
 
 def _binomial_row(power: int) -> NDArray[np.float64]:

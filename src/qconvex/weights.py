@@ -130,6 +130,47 @@ class RationalWeight:
         gain = self.gain * w0 ** (self.zeros.size - self.poles.size)
         return zpk_cascade(zeros, poles, gain)
 
+    def power_realization(self, frequency_scale: float, s_power: int) -> tuple[Realization, int]:
+        """Cascade realisation of W(s) s^s_power, made proper, in s' = s / w0.
+
+        The r integrators of W cancel against s^s_power exactly (s_power >= r), and
+        the remaining s_power - r zeros at s = 0 join the weight's own zeros, so the
+        cascade pairs them with its slowest poles: realising them apart (next to a
+        filter part) loses the weight's low-frequency gain for a regularised weight
+        1/(s + lambda)^(q+1) with small lambda.
+
+        Parameters
+        ----------
+        frequency_scale : float
+            w0 of the scaled variable.
+        s_power : int
+            Power of s multiplying the weight; at least the number of integrators.
+
+        Returns
+        -------
+        realization : Realization
+            Realisation in s' of W(w0 s') (w0 s')^s_power / (s' + 1)^extra.
+        extra : int
+            Poles at s' = -1 added to make it proper; the caller multiplies the
+            other factor of the product by (s' + 1)^extra.
+
+        Raises
+        ------
+        ValueError
+            If s_power is below the number of integrators.
+        """
+        if s_power < self.integrators:
+            raise ValueError(
+                f"s^{s_power} cannot cancel the {self.integrators} integrators of the weight"
+            )
+        w0 = float(frequency_scale)
+        zeros = np.concatenate([self.zeros / w0, np.zeros(s_power - self.integrators)])
+        extra = max(zeros.size - self.poles.size, 0)
+        poles = np.concatenate([self.poles / w0, -np.ones(extra)])
+        # W(w0 s') (w0 s')^p = gain w0^(nz + p - r - np) prod(s' - z/w0) s'^(p - r) / prod(s' - p/w0)
+        gain = self.gain * w0 ** (self.zeros.size + s_power - self.integrators - self.poles.size)
+        return zpk_cascade(zeros, poles, gain), extra
+
 
 @dataclass(frozen=True)
 class FrequencyDataWeight:

@@ -97,15 +97,18 @@ def _stacked(problem: InnerLoopProblem, current: ScaledFilter) -> Realization:
     q = structure.internal_model_order
     w0 = current.frequency_scale
     den = current.denominator
-    r = performance.integrators
     free = current.free_numerator
     high = den[q + 1:].copy()
     high[: free.size] -= free
-    perf_num = np.concatenate([np.zeros(q + 1 - r), high]) * w0 ** (-r)
+    # W_C (1 - Q) = [W_C(s) s^(q+1)] w0^-(q+1) R'(s') / N'(s') with R' = A'_hi - G': the
+    # q + 1 zeros at s = 0 go with the weight (its integrators cancelled there, see
+    # RationalWeight.power_realization), the filter part stays affine in G'.
+    weight_part, extra = performance.power_realization(w0, q + 1)
+    perf_num = np.convolve(high, _binomial(extra)) * w0 ** (-(q + 1))
     e = max(robustness.excess, 0)
     numerator = np.concatenate([den[: q + 1], free])
     rob_num = np.convolve(numerator, _binomial(e))
-    row1 = series([performance.realization(w0), companion(perf_num, den)])
+    row1 = series([weight_part, companion(perf_num, den)])
     row2 = series([robustness.realization(w0, extra_poles=e), companion(rob_num, den)])
     return stack_outputs([row1, row2])
 
