@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..evaluation import Evaluation, evaluate
-from ..grids import frequency_grid, validate_grid
+from ..domains import domain_of
 from ..limits import Deadline
 from ..problem import InnerLoopProblem
 from ..qfilter import FilterCoefficients
@@ -145,13 +145,14 @@ class FixedPoleResult:
 def base_grid(problem: InnerLoopProblem, settings: FixedPoleSettings,
               poles: ArrayLike = ()) -> NDArray[np.float64]:
     """The base grid: the data frequencies, the user's grid, or a log grid with the poles."""
+    domain = domain_of(problem)
     data = problem.data_frequencies()
     if data is not None:
-        return data if settings.grid is None else validate_grid(problem, settings.grid)
+        return data if settings.grid is None else domain.validate_grid(problem, settings.grid)
     if settings.grid is not None:
-        return validate_grid(problem, settings.grid)
+        return domain.validate_grid(problem, settings.grid)
     magnitudes = np.abs(np.asarray(poles, dtype=complex))
-    return frequency_grid(problem, settings.grid_points, settings.grid_decades, include=magnitudes)
+    return domain.frequency_grid(problem, settings.grid_points, settings.grid_decades, include=magnitudes)
 
 
 def continuous_gamma(problem: InnerLoopProblem, coefficients: FilterCoefficients,
@@ -233,6 +234,15 @@ def design_fixed_poles(
                          np.zeros(structure.free_coefficients))
     formulation = settings.formulation
     certify = not problem.is_frequency_data
+    if not domain_of(problem).is_stable(start.poles()):
+        # only possible in a domain whose stable region is bounded (a sampled problem's
+        # delta-disc, e.g. a family bandwidth beyond 2 / Ts): no filter to design
+        return FixedPoleResult(
+            filter=start, coefficients=None, verified_gamma=0.0, gridded_gamma=0.0, upper=None,
+            active_grid=np.zeros(0), base_grid_size=0, n_solves=0, n_iterations=0,
+            n_refinements=0, status=Status.INFEASIBLE,
+            message="the fixed poles are not stable in the problem's domain", certified=certify,
+        )
     omega = base_grid(problem, settings, start.poles()) if grid is None else grid
     base = affine_rows(problem, start, omega)
     transform = base.conditioning_transform()

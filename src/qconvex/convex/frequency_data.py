@@ -2,7 +2,9 @@
 
 Notes
 -----
-In the scaled variable x = j w / w0 (see :mod:`.parametrization`) write
+In the scaled variable x = j w / w0 (see :mod:`.parametrization`; for a sampled
+problem x = delta(e^(j w Ts)) / w0, the problem's :mod:`domain <qconvex.domains>`,
+and W(jw) below reads W(e^(j w Ts))) write
 N'(x) = sum a'_i x^i, split at the internal-model order q,
 
     A'_lo(x) = sum_{i<=q} a'_i x^i,        A'_hi(x) = sum_{i>q} a'_i x^(i-q-1),
@@ -40,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import polynomial
+from ..domains import domain_of
 from ..problem import InnerLoopProblem
 from .parametrization import ScaledFilter, orthonormal_transform
 
@@ -175,7 +178,8 @@ def affine_rows(
     n = structure.order
     w0 = current.frequency_scale
     omega = np.asarray(omega, dtype=float)
-    x = 1j * omega / w0
+    # the evaluation variable: j w, or delta(e^(j w Ts)) for a sampled problem
+    x = domain_of(problem).variable(omega) / w0
     den = current.denominator
     nk = polynomial.evaluate(den, x)
     performance_weight = problem.performance.response(omega, s_power=q + 1) * w0 ** (-(q + 1))

@@ -27,7 +27,8 @@ feasible and an update never lowers gamma.  a_i = b_i (i <= q) stays linear.  A 
 region |N / N_k - 1| <= r < 1 on the grid and at infinite frequency, and the linear
 constraints Re(N / N_k) >= 1 - r on a dense log grid reaching three decades past
 the grid and the poles, keep Re(N / N_k) > 0 on the imaginary axis, so N has as many
-unstable zeros as N_k (none) by the argument principle; stability is checked on the
+unstable zeros as N_k (none) by the argument principle (for a sampled problem: on the
+unit circle, the problem's :mod:`domain <qconvex.domains>`); stability is checked on the
 roots anyway, and a step whose filter fails that check is discarded by the search.  Each
 update runs the gamma search of :mod:`.gamma_search` on this program, then the new
 poles are re-solved and certified by :func:`.certificate.design_fixed_poles`; the
@@ -44,6 +45,7 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from .. import polynomial
+from ..domains import domain_of
 from ..errors import InvalidStructureError
 from ..families import FAMILIES, family_denominator
 from ..limits import Deadline
@@ -255,20 +257,6 @@ class PoleUpdates:
 #: Factor by which the trust radius shrinks when a pole-update step finds nothing
 #: (at most twice per update).
 STALL_SHRINK = 3.0
-#: Points per decade of the stability grid of a pole update.
-STABILITY_POINTS_PER_DECADE = 30
-#: Decades the stability grid extends beyond the active grid and the poles.
-STABILITY_MARGIN_DECADES = 3.0
-
-
-def _stability_grid(frequencies: NDArray, poles: NDArray) -> NDArray[np.float64]:
-    """Log grid on which Re(N / N_k) >= 1 - r is imposed (argument principle)."""
-    magnitudes = np.abs(poles)
-    low = min(frequencies.min(), magnitudes.min()) * 10.0 ** (-STABILITY_MARGIN_DECADES)
-    high = max(frequencies.max(), magnitudes.max()) * 10.0**STABILITY_MARGIN_DECADES
-    points = int(math.ceil(math.log10(high / low) * STABILITY_POINTS_PER_DECADE))
-    return np.unique(np.concatenate([np.logspace(math.log10(low), math.log10(high), points),
-                                     magnitudes]))
 
 
 def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: NDArray,
@@ -283,14 +271,16 @@ def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: 
     leading = transform[n - 1, :] / current.denominator[-1]
     formulation = settings.formulation
 
+    domain = domain_of(problem)
+
     def achieved(y: NDArray) -> float:
         candidate = apply_step(current, transform @ y, free_denominator=True)
-        if not candidate.is_stable():
+        if not domain.is_stable(candidate.poles()):
             return 0.0
         return rows_t.achieved_gamma(y, formulation)
 
     start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), formulation)
-    stability = _stability_grid(frequencies, current.poles())
+    stability = domain.stability_grid(frequencies, current.poles())
     stability_rows = (affine_rows(problem, current, stability, free_denominator=True)
                       .denominator_matrix @ transform).real
     result = search_gamma(
