@@ -81,8 +81,10 @@ def design(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        Weights W_C and W_TD of (29).
+    problem : InnerLoopProblem or qconvex.sampled.SampledProblem
+        Weights W_C and W_TD of (29); a SampledProblem (weights on the unit circle,
+        sampling time Ts) designs a discrete Q(z) in the delta operator and returns a
+        :class:`qconvex.sampled.SampledDesign` (see :func:`qconvex.sampled.design_sampled`).
     structure : Structure
         Omega(n, k, q) of (2).
     method : str
@@ -123,6 +125,12 @@ def design(
     >>> result.gamma > 0 and result.q_filter.den[0][0].size == 3
     True
     """
+    from .sampled.problem import SampledProblem  # the sampled package builds on this module
+
+    if isinstance(problem, SampledProblem):
+        from .sampled.design import design_sampled
+
+        return design_sampled(problem, structure, method, **options)
     if not isinstance(problem, InnerLoopProblem):
         raise TypeError(f"problem must be an InnerLoopProblem, got {type(problem).__name__}")
     if not isinstance(structure, Structure):

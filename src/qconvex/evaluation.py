@@ -264,6 +264,12 @@ def evaluate(
 
     Notes
     -----
+    A :class:`qconvex.sampled.SampledProblem` is evaluated on the unit circle by
+    :func:`qconvex.sampled.evaluate_sampled` (Q(z) with dt = Ts, or delta
+    coefficients), which returns a :class:`qconvex.sampled.SampledEvaluation`.
+
+    Notes
+    -----
     See the module docstring for the bracketing iteration (Newton from above on the
     convex function f(u), chord from below).  An unstable Q has infinite norms and
     gamma = 0.
@@ -278,6 +284,13 @@ def evaluate(
     >>> round(result.robustness_norm, 6)
     0.045455
     """
+    sampled = _sampled_problem_type()
+    if isinstance(problem, sampled):
+        # a sampled problem (29) on the unit circle: its own evaluator, which maps it
+        # exactly to a continuous problem in the w-plane and comes back here
+        from .sampled.evaluation import evaluate_sampled
+
+        return evaluate_sampled(problem, q_filter, tolerance=tolerance, max_iterations=max_iterations)
     coefficients = as_filter_coefficients(q_filter)
     n, k, q = coefficients.order, coefficients.relative_degree, coefficients.internal_model_order
     if problem.robustness.excess > k:
@@ -377,6 +390,13 @@ def _performance_realization(
     filter_part = companion(np.convolve(reduced, _binomial_row(extra)),
                             polynomial.scale_variable(coefficients.denominator, w0))
     return series([weight_part, filter_part])
+
+
+def _sampled_problem_type() -> type:
+    """qconvex.sampled.SampledProblem (imported here: the sampled package builds on this module)."""
+    from .sampled.problem import SampledProblem
+
+    return SampledProblem
 
 
 def _binomial_row(power: int) -> NDArray[np.float64]:

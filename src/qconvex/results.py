@@ -173,6 +173,16 @@ class Design:
         return self.evaluation.robustness_norm
 
     @property
+    def is_discrete(self) -> bool:
+        """False: a continuous-time Q (:class:`qconvex.sampled.SampledDesign` says True)."""
+        return False
+
+    @property
+    def sampling_time(self) -> float | None:
+        """None for a continuous-time Q (Ts in seconds for a sampled design)."""
+        return None
+
+    @property
     def status(self) -> Status:
         """The search status."""
         return self.statistics.status
