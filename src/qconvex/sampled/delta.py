@@ -330,9 +330,10 @@ def as_delta_filter(
 
     Parameters
     ----------
-    q_filter : DeltaFilter, control.TransferFunction or control.StateSpace
-        A DeltaFilter is returned unchanged (after checking Ts); a python-control
-        system must be SISO with ``dt = Ts``.
+    q_filter : DeltaFilter, FilterCoefficients, control.TransferFunction or control.StateSpace
+        A DeltaFilter is returned unchanged (after checking Ts); FilterCoefficients
+        are read as delta coefficients (the routes' output for a sampled problem); a
+        python-control system must be SISO with ``dt = Ts``.
     sampling_time : float
         The problem's Ts.
     structure_tolerance : float, optional
@@ -367,6 +368,9 @@ def as_delta_filter(
     (0, 1)
     """
     ts = check_sampling_time(sampling_time)
+    if isinstance(q_filter, FilterCoefficients):
+        # coefficients in the problem's variable, as the design routes return them
+        return DeltaFilter(q_filter, ts)
     if isinstance(q_filter, DeltaFilter):
         if q_filter.sampling_time != ts:
             raise InvalidStructureError(

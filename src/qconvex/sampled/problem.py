@@ -32,6 +32,7 @@ from ..grids import MAX_GRID_SPACING_DECADES, validate_grid
 from ..problem import InnerLoopProblem
 from ..structure import Structure
 from ..weights import validate_weight
+from .domain import SampledDomain
 from .frequency import check_sampling_time, nyquist_frequency, sampled_grid, validate_sampled_grid
 from .weights import SampledWeight, _kind, validate_sampled_weight
 
@@ -164,6 +165,11 @@ class SampledProblem:
         return sampled_grid(ts, low, self.grid_points, include=corners, include_nyquist=False)
 
     # -- the interface shared with InnerLoopProblem ----------------------------------
+
+    @property
+    def domain(self) -> SampledDomain:
+        """The evaluation domain delta(e^(j w Ts)) read by the gridded methods."""
+        return SampledDomain(self.sampling_time)
 
     @property
     def nyquist_frequency(self) -> float:

@@ -1,0 +1,170 @@
+"""Design of sampled Q-filters: ``qconvex.design(SampledProblem, structure, method, ...)``.
+
+The routes of the continuous problem design Q(z) unchanged, in the delta operator:
+a route returns coefficient arrays in the problem's variable (delta here), because
+everything it evaluates goes through the problem (the weights' ``response`` is
+W(e^(j w Ts)) delta^p, the convex rows use the problem's
+:mod:`domain <qconvex.domains>`, and ``qconvex.evaluate`` recognises the sampled
+problem).  :func:`design_sampled` then does what :func:`qconvex.design` does for
+(29), with the sampled evaluator:
+
+1. check the structure against the problem (integrators at z = 1, |W_TD(1)| < 1)
+   and the route's fixed poles (stable in the delta disc |1 + Ts p| < 1);
+2. run the route under its time limit;
+3. wrap the result as a :class:`~qconvex.sampled.DeltaFilter`, check its structure
+   (k and q exact, and n), and verify it on the unit circle
+   (:func:`~qconvex.sampled.evaluate_sampled`; certified for rational weights, on the
+   grid for grid-only problems);
+4. return a :class:`~qconvex.sampled.SampledDesign` whose ``gamma`` is that figure.
+
+Methods: ``"socp"`` (fixed poles given as delta-poles, a family at a bandwidth, or
+searched; pole updates; grid refinement against the continuous-circle certificate)
+and the classical ``"binomial"``, ``"butterworth"``, ``"bessel"`` (the family's
+denominator in delta, tuned by bandwidth).  ``"lmi"`` and ``"hinf"`` design
+continuous-time filters (a continuous KYP lemma, continuous Riccati equations) and are
+refused.
+
+Options are those of the route (e.g. :class:`qconvex.routes.socp.SocpRoute`), with
+one reading to note: ``poles`` and ``denominator`` are in delta (rad/s-like;
+z_p = 1 + Ts p), so the continuous choice carries over as Ts -> 0.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InfeasibleError, InvalidStructureError
+from ..limits import Deadline, check_time_limit
+from ..results import GammaBracket, SolverStatistics, Status
+from ..structure import Structure
+from .delta import DeltaFilter
+from .evaluation import evaluate_sampled
+from .problem import SampledProblem
+from .results import SampledDesign
+
+__all__ = ["design_sampled", "SAMPLED_METHODS"]
+
+#: The methods that design sampled filters (the others are continuous-time only).
+SAMPLED_METHODS = ("socp", "binomial", "butterworth", "bessel")
+
+
+def _check_fixed_poles(route: object, problem: SampledProblem, structure: Structure) -> None:
+    """Reject given delta-poles or a delta-denominator outside the stable disc."""
+    ts = problem.sampling_time
+    poles = getattr(route, "poles", None)
+    denominator = getattr(route, "denominator", None)
+    values = None
+    if denominator is not None:
+        coefficients = np.asarray(denominator, dtype=float)
+        values = np.roots(coefficients[::-1]) if coefficients.size > 1 else np.zeros(0)
+    elif poles is not None and not isinstance(poles, str):
+        values = np.asarray(poles, dtype=complex)
+    if values is None or values.size == 0:
+        return
+    z = 1.0 + ts * values
+    outside = np.flatnonzero(np.abs(z) >= 1.0)
+    if outside.size:
+        raise InvalidStructureError(
+            f"the fixed poles are delta-poles p of Q(z), z = 1 + Ts p; p = {values[outside[0]]:.6g} "
+            f"gives z = {z[outside[0]]:.6g} with |z| >= 1 (Ts = {ts:.6g} s).  Stable delta-poles "
+            f"satisfy |1 + Ts p| < 1, e.g. real p in (-2/Ts, 0) = (-{2 / ts:.6g}, 0) rad/s"
+        )
+
+
+def design_sampled(
+    problem: SampledProblem,
+    structure: Structure,
+    method: str,
+    **options: object,
+) -> SampledDesign:
+    """Design a sampled Q(z) for the sampled problem (29) and verify it on the unit circle.
+
+    Parameters
+    ----------
+    problem : SampledProblem
+        Weights on the unit circle and the sampling time Ts.
+    structure : Structure
+        Omega(n, k, q) in the delta operator: n the order of Q(z), k its relative
+        degree in z (samples), q the internal-model order (1 - Q has q + 1 zeros at
+        z = 1).
+    method : str
+        One of :data:`SAMPLED_METHODS`.
+    **options
+        Settings of the method's route; ``poles`` / ``denominator`` are in delta.
+
+    Returns
+    -------
+    SampledDesign
+        ``design.gamma`` is verified on the whole unit circle (rational weights) or
+        on the problem's grid (grid-only problems: ``design.evaluation.exact`` is
+        False); ``design.q_filter.dt == Ts``.
+
+    Raises
+    ------
+    ValueError
+        For a method that does not design sampled filters, or unknown options
+        (TypeError).
+    InvalidStructureError
+        If the structure does not fit the problem, given poles are not stable in z,
+        or a route returned a filter outside the structure.
+    InfeasibleError
+        If no filter of the structure meets ||W_TD Q||_inf < 1.
+
+    Examples
+    --------
+    >>> from qconvex import Structure, design, makeweight
+    >>> from qconvex.sampled import SampledProblem, discrete_integral_weight, tustin_weight
+    >>> Ts = 1e-3
+    >>> problem = SampledProblem(discrete_integral_weight(0, 5.0, Ts),
+    ...                          tustin_weight(makeweight(0.01, 300.0, 4.0), Ts), Ts)
+    >>> result = design(problem, Structure(2, 2, 0), method="binomial")
+    >>> result.is_discrete, result.q_filter.dt == Ts, result.gamma > 0
+    (True, True, True)
+    """
+    from ..design import _verify_structure, make_route
+
+    if not isinstance(problem, SampledProblem):
+        raise TypeError(f"problem must be a SampledProblem, got {type(problem).__name__}")
+    if not isinstance(structure, Structure):
+        raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")
+    if method not in SAMPLED_METHODS:
+        raise ValueError(
+            f"method {method!r} designs continuous-time filters only; for a SampledProblem "
+            f"choose one of {SAMPLED_METHODS}"
+        )
+    route = make_route(method, options)
+    _check_fixed_poles(route, problem, structure)
+    problem.check_structure(structure)
+    deadline = Deadline(check_time_limit(getattr(route, "time_limit", None)))
+    start = time.perf_counter()
+    try:
+        outcome = route.solve(problem, structure, deadline)
+    except InfeasibleError as error:
+        if error.statistics is None:
+            error.statistics = SolverStatistics(
+                time.perf_counter() - start, 0, 0, error.status or Status.INFEASIBLE, str(error)
+            )
+        raise
+    wall_time = time.perf_counter() - start
+    delta_filter = DeltaFilter(outcome.filter, problem.sampling_time)
+    _verify_structure(route, structure, delta_filter)
+    evaluation = evaluate_sampled(problem, delta_filter)
+    statistics = SolverStatistics(
+        wall_time=wall_time, n_solves=outcome.n_solves, n_iterations=outcome.n_iterations,
+        status=outcome.status, message=outcome.message,
+    )
+    if not evaluation.feasible:
+        raise InfeasibleError(
+            f"method {method!r} returned a sampled filter that fails verification: {evaluation.message}",
+            bracket=GammaBracket(0.0, outcome.upper_bound), status=Status.INFEASIBLE,
+            statistics=statistics,
+        )
+    return SampledDesign(
+        method=method, structure=structure, q_filter=delta_filter.to_transfer_function(),
+        evaluation=evaluation, statistics=statistics,
+        bracket=GammaBracket(evaluation.gamma, outcome.upper_bound),
+        claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,
+        delta_filter=delta_filter,
+    )
