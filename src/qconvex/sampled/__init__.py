@@ -20,10 +20,24 @@ Modules, one idea each:
 * :mod:`.problem`: :class:`SampledProblem` and its w-plane image;
 * :mod:`.evaluation`: :func:`evaluate_sampled`, the certified evaluator;
 * :mod:`.plants`: exact ZOH discretisation of plants with (fractional) delay and the
-  discrete multiplicative-uncertainty checks of the plant family.
+  discrete multiplicative-uncertainty checks of the plant family;
+* :mod:`.domain`: :class:`SampledDomain`, the evaluation variable delta(e^(j w Ts)) read
+  by the gridded convex machinery (:mod:`qconvex.domains`);
+* :mod:`.design`: :func:`design_sampled`, reached through ``qconvex.design``;
+* :mod:`.results`: :class:`SampledDesign` and its JSON form.
+
+Usage
+-----
+The one entry point is the problem: build a :class:`SampledProblem` (weights with
+``dt = Ts``, or continuous/data weights for a grid-only problem) and call
+``qconvex.design(problem, structure, method="socp")`` (or ``"binomial"``, ...); the
+result is a :class:`SampledDesign` with ``q_filter.dt == Ts`` and ``is_discrete``.
+``qconvex.evaluate(problem, q)`` evaluates any Q(z) on it.
 """
 
 from .delta import DeltaFilter, as_delta_filter, make_delta_filter
+from .design import SAMPLED_METHODS, design_sampled
+from .domain import SampledDomain
 from .evaluation import SampledEvaluation, evaluate_sampled, sampled_gridded_gamma, sampled_stacked_responses
 from .frequency import (
     delta_variable,
@@ -33,7 +47,16 @@ from .frequency import (
     to_w_plane_frequency,
     validate_sampled_grid,
 )
+from .plants import (
+    PlantFamilyCheck,
+    check_plant_family,
+    sampled_multiplicative_errors,
+    sampled_plant,
+    sampled_plant_response,
+    split_delay,
+)
 from .problem import SampledProblem, WPlaneProblem
+from .results import SampledDesign, sampled_design_from_dict, sampled_design_to_dict
 from .weights import (
     CircleDataWeight,
     DeltaWeight,
@@ -43,6 +66,18 @@ from .weights import (
 )
 
 __all__ = [
+    "design_sampled",
+    "SAMPLED_METHODS",
+    "SampledDesign",
+    "sampled_design_to_dict",
+    "sampled_design_from_dict",
+    "SampledDomain",
+    "sampled_plant",
+    "sampled_plant_response",
+    "sampled_multiplicative_errors",
+    "check_plant_family",
+    "PlantFamilyCheck",
+    "split_delay",
     "DeltaFilter",
     "make_delta_filter",
     "as_delta_filter",
