@@ -7,7 +7,10 @@ Closed Robust Stability": maximise gamma subject to
 Public API
 ----------
 Structure, InnerLoopProblem, design, evaluate, Design, Evaluation, and the weight
-constructors makeweight, integral_weight, frequency_data_weight.
+constructors makeweight, integral_weight, frequency_data_weight; the weights of
+(23) and (27) from the outer loop: bound_data (frequency data),
+robustness_weight_from_bound and performance_weight_from_sensitivity (certified
+rational fits), certify_robustness_weight, certify_performance_weight.
 """
 
 from .design import available_methods, design
@@ -28,6 +31,17 @@ from .qfilter import FilterCoefficients, make_q_filter
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .serialization import design_from_dict, design_from_json
 from .structure import Structure
+from .magnitude_bounds import MagnitudeCertificate
+from .weight_fitting import (
+    BoundData,
+    FittedWeight,
+    bound_data,
+    certify_performance_weight,
+    certify_robustness_weight,
+    fit_upper_bound,
+    performance_weight_from_sensitivity,
+    robustness_weight_from_bound,
+)
 from .weights import frequency_data_weight, integral_weight, makeweight
 
 __version__ = "0.1.0"
@@ -53,6 +67,15 @@ __all__ = [
     "makeweight",
     "integral_weight",
     "frequency_data_weight",
+    "bound_data",
+    "BoundData",
+    "robustness_weight_from_bound",
+    "performance_weight_from_sensitivity",
+    "fit_upper_bound",
+    "FittedWeight",
+    "certify_robustness_weight",
+    "certify_performance_weight",
+    "MagnitudeCertificate",
     "design_from_dict",
     "design_from_json",
     "QconvexError",
