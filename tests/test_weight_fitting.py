@@ -103,6 +103,16 @@ def test_bound_data_of_the_joint_case_matches_a_direct_evaluation(joint):
     assert "500 frequencies" in repr(data)
 
 
+def test_inverse_e_agrees_with_the_closed_loop_module(joint):
+    """A second, independent formula for E (qconvex.closed_loop.inner_loop_bound)."""
+    from qconvex.closed_loop import inner_loop_bound
+
+    omega = np.logspace(-5, 6, 400)
+    data = bound_data(joint.nominal_plant, joint.controller, omega, uncertainty_weight=joint.uncertainty_weight)
+    other = inner_loop_bound(joint.nominal_plant, joint.controller, joint.uncertainty_weight, omega)
+    np.testing.assert_allclose(data.inverse_e * other, 1.0, rtol=1e-9)
+
+
 # --------------------------------------------------------------------------- #
 # certificates of given weights
 # --------------------------------------------------------------------------- #

@@ -7,12 +7,39 @@ Closed Robust Stability": maximise gamma subject to
 Public API
 ----------
 Structure, InnerLoopProblem, design, evaluate, Design, Evaluation, and the weight
-constructors makeweight, integral_weight, frequency_data_weight; the weights of
-(23) and (27) from the outer loop: bound_data (frequency data),
-robustness_weight_from_bound and performance_weight_from_sensitivity (certified
-rational fits), certify_robustness_weight, certify_performance_weight.
+constructors makeweight, integral_weight, frequency_data_weight.
+
+Closed-loop analysis (paper Section 2, :mod:`qconvex.closed_loop`): DobLoop,
+loop_stability, loop_sensitivity (18), loop_complementary_sensitivity (13),
+loop_frequency_response, loop_peaks, robust_stability_norm (16), inner_loop_bound
+E(w) (23), check_robustness_weight (23), check_performance_weight (27); and the
+time-domain simulation of the loop (:mod:`qconvex.simulation`).
+
+Weights of (23) and (27) from the outer loop (:mod:`qconvex.weight_fitting`):
+bound_data (frequency data for the gridded methods), robustness_weight_from_bound
+and performance_weight_from_sensitivity (stable minimum-phase rational fits,
+certified on continuous frequency by :mod:`qconvex.magnitude_bounds`),
+certify_robustness_weight, certify_performance_weight, fit_upper_bound.
 """
 
+from .closed_loop import (
+    BoundCheck,
+    DobLoop,
+    LoopFrequencyResponse,
+    LoopPeaks,
+    LoopStability,
+    RobustStability,
+    UnstableLoopError,
+    check_performance_weight,
+    check_robustness_weight,
+    inner_loop_bound,
+    loop_complementary_sensitivity,
+    loop_frequency_response,
+    loop_peaks,
+    loop_sensitivity,
+    loop_stability,
+    robust_stability_norm,
+)
 from .design import available_methods, design
 from .errors import (
     InfeasibleError,
@@ -26,12 +53,19 @@ from .errors import (
 )
 from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
+from .magnitude_bounds import MagnitudeCertificate
 from .problem import InnerLoopProblem
 from .qfilter import FilterCoefficients, make_q_filter
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .serialization import design_from_dict, design_from_json
+from .simulation import (
+    SimulationResult,
+    band_limited_noise,
+    simulate,
+    simulate_sensor_noise,
+    simulate_step_disturbance,
+)
 from .structure import Structure
-from .magnitude_bounds import MagnitudeCertificate
 from .weight_fitting import (
     BoundData,
     FittedWeight,
@@ -86,4 +120,25 @@ __all__ = [
     "InfeasibleError",
     "SolverError",
     "TimeLimitError",
+    "DobLoop",
+    "LoopStability",
+    "LoopFrequencyResponse",
+    "LoopPeaks",
+    "RobustStability",
+    "BoundCheck",
+    "UnstableLoopError",
+    "loop_stability",
+    "loop_sensitivity",
+    "loop_complementary_sensitivity",
+    "loop_frequency_response",
+    "loop_peaks",
+    "robust_stability_norm",
+    "inner_loop_bound",
+    "check_robustness_weight",
+    "check_performance_weight",
+    "SimulationResult",
+    "simulate",
+    "simulate_step_disturbance",
+    "simulate_sensor_noise",
+    "band_limited_noise",
 ]
