@@ -832,15 +832,26 @@ class FittedWeight:
 
 @dataclass(frozen=True, eq=False)
 class _Problem:
-    """Grid data of one fit: frequencies, log target and trapezoid weights in log w."""
+    """Grid data of one fit: frequencies, log target and objective weights.
+
+    The objective weights are the trapezoid weights in log w of the caller's grid;
+    points added by a refinement carry weight 0 (they only add constraints), so the
+    objective stays the integral over the caller's band.
+    """
 
     omega: FloatArray
     log_target: FloatArray
     weights: FloatArray
 
     @classmethod
-    def build(cls, omega: FloatArray, log_target: FloatArray) -> "_Problem":
-        return cls(omega, log_target, _log_weights(omega))
+    def build(cls, omega: FloatArray, log_target: FloatArray,
+              objective_grid: FloatArray | None = None) -> "_Problem":
+        if objective_grid is None:
+            return cls(omega, log_target, _log_weights(omega))
+        weights = np.zeros(omega.size)
+        index = np.searchsorted(omega, objective_grid)
+        weights[index] = _log_weights(objective_grid)
+        return cls(omega, log_target, weights)
 
 
 @dataclass(frozen=True, eq=False)
@@ -1147,7 +1158,7 @@ def _fit_and_certify(
             if added.size == 0:
                 break
             omega = np.unique(np.concatenate([problem.omega, added]))
-            problem = _Problem.build(omega, log_target(omega) + pad)
+            problem = _Problem.build(omega, log_target(omega) + pad, original)
             refined = _polish(problem, candidate.shape, candidate.theta, least_squares_first=False)
             fits += 1
             refinements += 1
@@ -1298,7 +1309,11 @@ def robustness_weight_from_bound(
         Numerator degree minus ``order`` (W_TD may be improper by up to k, (29)).
     frequencies : array_like, optional
         The fit grid; default ``points`` log-spaced frequencies over the loop's and
-        W_T's corner frequencies widened by ``decades``.
+        W_T's corner frequencies widened by ``decades``.  The objective is the
+        integral of log(|W_TD| / m) over this grid's band (points added by a
+        refinement only add constraints): a grid restricted to the band where m is
+        not negligible gives a tighter fit there, but outside it W_TD is only held
+        above m by the certificate (|W_TD(0)| may then exceed 1, which (29) rejects).
     points : int, optional
         Size of the default grid.
     decades : float, optional
