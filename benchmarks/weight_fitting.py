@@ -3,12 +3,14 @@
 Run:  python benchmarks/weight_fitting.py          (well under a minute on one core)
 
 A. Two-inertia joint (qconvex.cases "two_inertia_joint"), robustness weight W_TD of
-   (23) with margin 0.1 (target m = 1.1 / E): the fitted W_TD of order 2, 3, 4 against
-   the case's hand-fitted W_TD = 0.8 s (s + 175) / (s^2 + 13.2 s + 12100).  Tightness
-   is log10(|W_TD| / m) on the default fit grid (400 log-spaced points over the loop's
-   corners widened by two decades); "active" restricts it to the frequencies where
-   m >= 0.1, where |W_TD Q| < 1 actually constrains Q.  Every weight is certified on
-   continuous frequency and checked on a 1e6-point grid (E from python-control).
+   (23) with margin 0.1 (target m = 1.1 / E): the fitted W_TD of order 2, 3, 4, with
+   the plain objective (floor 0) and the default floor, against the case's hand fit
+   W_TD = W_E (1 + s/2000)^2, whose order-3 part W_E is the one fitted to (23) (the
+   squared factor is a sensor-noise roll-off).  Tightness is log10(|W_TD| / m) on the
+   default fit grid (400 log-spaced points over the loop's corners widened by two
+   decades); "act." restricts it to the frequencies where m >= 0.1, where |W_TD Q| < 1
+   actually constrains Q.  Every weight is certified on continuous frequency and
+   checked on a 1e6-point grid (E from python-control).
 B. The same for the performance weight W_C of (27), q = 1 (W_SD = 1/s^2), orders 0..2,
    against the case's W_C = 1.2 W_SD.
 C. Cost of the continuous-frequency certificate of the hand-fitted W_TD against a
@@ -33,7 +35,7 @@ from qconvex import (
     robustness_weight_from_bound,
 )
 from qconvex.cases import load_case
-from qconvex.weight_fitting import tightness
+from qconvex.weight_fitting import ROBUSTNESS_FLOOR, tightness
 
 MARGIN = 0.1
 DENSE = np.logspace(-4, 7, 1_000_000)
@@ -48,21 +50,29 @@ def dense_margin_e(case, weight):
 
 def part_a(case):
     print("A. two-inertia joint, W_TD of (23), margin 0.1 (m = 1.1/E)")
-    print(f"{'weight':>10} {'max':>8} {'mean':>8} {'act.max':>8} {'act.mean':>8} "
-          f"{'cert':>8} {'worst margin':>13} {'at rad/s':>10} {'dense min':>10} {'time s':>7}")
+    s = control.tf("s")
+    hand_23 = control.minreal(case.robustness_weight / (1 + s / 2000) ** 2, verbose=False)
     fits = {}
-    for order in (2, 3, 4):
-        start = time.perf_counter()
-        fits[order] = robustness_weight_from_bound(
-            case.nominal_plant, case.controller, case.uncertainty_weight, order, margin=MARGIN)
-        fits[order] = (fits[order], time.perf_counter() - start)
-    grid = fits[2][0].tightness.band
-    omega = np.logspace(math.log10(grid[0]), math.log10(grid[1]), fits[2][0].tightness.points)
+    for floor in (0.0, ROBUSTNESS_FLOOR):
+        for order in (2, 3, 4):
+            start = time.perf_counter()
+            fit = robustness_weight_from_bound(case.nominal_plant, case.controller,
+                                               case.uncertainty_weight, order, margin=MARGIN, floor=floor)
+            fits[floor, order] = (fit, time.perf_counter() - start)
+    band = fits[0.0, 2][0].tightness.band
+    omega = np.logspace(math.log10(band[0]), math.log10(band[1]), fits[0.0, 2][0].tightness.points)
     target = (1 + MARGIN) * bound_data(case.nominal_plant, case.controller, omega,
                                        uncertainty_weight=case.uncertainty_weight).inverse_e
     active = target >= ACTIVE_LEVEL
-    rows = [("hand", case.robustness_weight, None, None)]
-    rows += [(f"order {n}", fit.system, fit, elapsed) for n, (fit, elapsed) in fits.items()]
+    print(f"   grid: {omega.size} points in [{omega[0]:.4g}, {omega[-1]:.4g}] rad/s; 'active': the "
+          f"{int(active.sum())} points with m >= {ACTIVE_LEVEL} ([{omega[active][0]:.4g}, "
+          f"{omega[active][-1]:.4g}] rad/s)")
+    print(f"{'weight':>22} {'max':>7} {'mean':>7} {'act.max':>7} {'act.mean':>8} {'cert':>7} "
+          f"{'worst margin':>12} {'at rad/s':>10} {'dense min':>10} {'|W(0)|':>8} {'time s':>6}")
+    rows = [("hand W_E (23 part)", hand_23, None, None),
+            ("hand W_TD (roll-off)", case.robustness_weight, None, None)]
+    rows += [(f"order {n}, floor {floor:g}", fit.system, fit, elapsed)
+             for (floor, n), (fit, elapsed) in fits.items()]
     for name, weight, fit, elapsed in rows:
         full = tightness(weight, omega, target)
         part = tightness(weight, omega[active], target[active])
@@ -73,34 +83,15 @@ def part_a(case):
             elapsed = time.perf_counter() - start
         else:
             certificate = fit.certificate
-        print(f"{name:>10} {full.maximum:8.4f} {full.mean:8.4f} {part.maximum:8.4f} {part.mean:8.4f} "
-              f"{certificate.status.value:>8} {certificate.worst_margin:13.6f} "
-              f"{certificate.worst_frequency:10.4g} {dense_margin_e(case, weight):10.6f} {elapsed:7.2f}")
-    print(f"   grid: {omega.size} points in [{omega[0]:.4g}, {omega[-1]:.4g}] rad/s; active band "
-          f"(m >= {ACTIVE_LEVEL}): [{omega[active][0]:.4g}, {omega[active][-1]:.4g}] rad/s")
-    for n, (fit, _) in fits.items():
-        print(f"   order {n}: zeros {np.round(fit.zeros, 4)}, poles {np.round(fit.poles, 3)}, "
-              f"gain {fit.gain:.5g}; refinements {fit.refinements}, gain raises {fit.gain_raises}, "
-              f"local fits {fit.fits}")
-    band = omega[active]
-    band_grid = np.logspace(math.log10(band[0]), math.log10(band[-1]), omega.size)
-    print(f"\n   fitted on the active band only (frequencies = {band_grid.size} points in "
-          f"[{band_grid[0]:.4g}, {band_grid[-1]:.4g}] rad/s); |W_TD(0)| must stay < 1 for (29)")
-    print(f"{'weight':>10} {'max':>8} {'mean':>8} {'act.max':>8} {'act.mean':>8} {'cert':>8} "
-          f"{'|W_TD(0)|':>10} {'time s':>7}")
-    hand_part = tightness(case.robustness_weight, omega[active], target[active])
-    print(f"{'hand':>10} {tightness(case.robustness_weight, omega, target).maximum:8.4f} "
-          f"{tightness(case.robustness_weight, omega, target).mean:8.4f} {hand_part.maximum:8.4f} "
-          f"{hand_part.mean:8.4f} {'proven':>8} {abs(case.robustness_weight(0j)):10.3g} {'':>7}")
-    for order in (2, 3, 4):
-        start = time.perf_counter()
-        fit = robustness_weight_from_bound(case.nominal_plant, case.controller, case.uncertainty_weight,
-                                           order, margin=MARGIN, frequencies=band_grid)
-        elapsed = time.perf_counter() - start
-        full = tightness(fit.system, omega, target)
-        part = tightness(fit.system, omega[active], target[active])
-        print(f"{'order ' + str(order):>10} {full.maximum:8.4f} {full.mean:8.4f} {part.maximum:8.4f} "
-              f"{part.mean:8.4f} {fit.certificate.status.value:>8} {abs(fit.system(0j)):10.3g} {elapsed:7.2f}")
+        print(f"{name:>22} {full.maximum:7.4f} {full.mean:7.4f} {part.maximum:7.4f} {part.mean:8.4f} "
+              f"{certificate.status.value:>7} {certificate.worst_margin:12.6f} "
+              f"{certificate.worst_frequency:10.4g} {dense_margin_e(case, weight):10.6f} "
+              f"{abs(weight(0j)):8.2g} {elapsed:6.2f}")
+    for (floor, n), (fit, _) in fits.items():
+        if floor:
+            print(f"   order {n}, floor {floor:g}: zeros {np.round(fit.zeros, 4)}, poles "
+                  f"{np.round(fit.poles, 3)}, gain {fit.gain:.5g}; refinements {fit.refinements}, "
+                  f"gain raises {fit.gain_raises}, local fits {fit.fits}")
 
 
 def part_b(case, q=1):
@@ -122,8 +113,8 @@ def part_b(case, q=1):
     target = (1 + MARGIN) * bound_data(case.nominal_plant, case.controller, omega,
                                        sensitivity_weight=sensitivity_weight).sensitivity_bound
     paper = tightness(case.performance_weight(q), omega, target)
-    print(f"{'1.2 W_SD':>10} {paper.maximum:8.4f} {paper.mean:8.4f}   (the case's W_C; min "
-          f"{paper.minimum:.4f})")
+    print(f"{'1.2 W_SD':>10} {paper.maximum:8.4f} {paper.mean:8.4f}   (the case's W_C, made for "
+          f"margin 0.064: min {paper.minimum:.4f} against the 1.1 target)")
 
 
 def part_c(case):
@@ -156,16 +147,21 @@ def part_d():
     omega = np.logspace(0, 7, 1_000_000)
     loop = (plant * controller)(1j * omega)
     e = np.abs(1 + loop) / np.abs(uncertainty(1j * omega)) - np.abs(loop)
-    print(f"{'order':>6} {'max':>8} {'mean':>8} {'cert':>8} {'worst margin':>13} {'dense min':>10} "
-          f"{'refine':>6} {'fits':>5} {'time s':>7}")
+    print(f"{'order':>6} {'max':>7} {'mean':>7} {'act.max':>7} {'act.mean':>8} {'cert':>7} "
+          f"{'worst margin':>12} {'dense min':>10} {'refine':>6} {'fits':>5} {'time s':>6}")
     for order in (2, 4, 6, 8):
         start = time.perf_counter()
         fit = robustness_weight_from_bound(plant, controller, uncertainty, order, margin=MARGIN)
         elapsed = time.perf_counter() - start
         dense = float(np.min(e * np.abs(fit.system(1j * omega))) - 1)
-        print(f"{order:6d} {fit.tightness.maximum:8.4f} {fit.tightness.mean:8.4f} "
-              f"{fit.certificate.status.value:>8} {fit.certificate.worst_margin:13.6f} {dense:10.6f} "
-              f"{fit.refinements:6d} {fit.fits:5d} {elapsed:7.2f}")
+        grid = np.logspace(math.log10(fit.tightness.band[0]), math.log10(fit.tightness.band[1]),
+                           fit.tightness.points)
+        target = (1 + MARGIN) * bound_data(plant, controller, grid, uncertainty_weight=uncertainty).inverse_e
+        active = target >= ACTIVE_LEVEL
+        part = tightness(fit.system, grid[active], target[active])
+        print(f"{order:6d} {fit.tightness.maximum:7.4f} {fit.tightness.mean:7.4f} {part.maximum:7.4f} "
+              f"{part.mean:8.4f} {fit.certificate.status.value:>7} {fit.certificate.worst_margin:12.6f} "
+              f"{dense:10.6f} {fit.refinements:6d} {fit.fits:5d} {elapsed:6.2f}")
 
 
 if __name__ == "__main__":

@@ -147,28 +147,65 @@ def test_performance_certificate_matches_the_peak_of_the_sensitivity(joint):
 # --------------------------------------------------------------------------- #
 
 
-@pytest.mark.parametrize("order", [2, 3])
-def test_fitted_joint_robustness_weight_is_certified_and_tighter_than_the_hand_fit(joint, order):
+def hand_equation_23_part(case):
+    """The case's W_TD without its sensor-noise roll-off (1 + s/2000)^2: the part fitted to (23)."""
+    return control.minreal(case.robustness_weight / (1 + S / 2000) ** 2, verbose=False)
+
+
+@pytest.mark.parametrize("order", [2, 4])
+def test_fitted_joint_robustness_weight_is_certified_on_a_dense_grid(joint, order):
     fit = robustness_weight_from_bound(joint.nominal_plant, joint.controller, joint.uncertainty_weight,
                                        order, margin=0.1, points=FAST_POINTS)
     assert fit.certified and fit.certificate.worst_margin >= 0.1
     assert np.all(fit.poles.real < 0) and np.all(fit.zeros.real < 0)
     assert len(fit.poles) == order and len(fit.zeros) == order
-    # 1e6-point check of (23) with the margin, E from python-control
+    # 1e6-point check of (23) with the margin, E from python-control; the certificate's
+    # worst point may lie beyond the grid (the limit w -> inf), so it can only be lower
     omega = np.logspace(-4, 7, 1_000_000)
     ratio = dense_e(joint, omega) * np.abs(fit.system(1j * omega))
     assert ratio.min() >= 1.1
-    assert ratio.min() - 1 == pytest.approx(fit.certificate.worst_margin, rel=1e-6)
-    # tighter than the hand-fitted W_TD (which has margin 1.1 too) on the fit's grid
-    grid = np.logspace(math.log10(fit.tightness.band[0]), math.log10(fit.tightness.band[1]), FAST_POINTS)
-    target = 1.1 / dense_e(joint, grid)
-    hand = tightness(joint.robustness_weight, grid, target)
-    ours = tightness(fit.system, grid, target)
-    assert ours.mean <= hand.mean and ours.maximum <= hand.maximum
-    assert ours.mean == pytest.approx(fit.tightness.mean, rel=1e-9)
-    assert 0 <= ours.minimum < 1e-3
+    assert fit.certificate.margin_lower_bound <= fit.certificate.worst_margin <= ratio.min() - 1 + 1e-12
+    assert fit.certificate.worst_margin == pytest.approx(ratio.min() - 1, rel=1e-4)
+    assert 0 <= fit.tightness.minimum < 1e-3
     # the weight is usable in problem (29)
     InnerLoopProblem(joint.performance_weight(1), fit.system).check_structure(Structure(4, 2, 1))
+
+
+def test_fitted_joint_robustness_weight_is_tighter_than_the_hand_fit(joint):
+    """Order 4 beats the hand-fitted (order-3) W_E in max and mean of log10(|W| E / 1.1), both
+    on the whole fit band and where 1.1 / E >= 0.1; order 3 beats it in the means."""
+    fits = {order: robustness_weight_from_bound(joint.nominal_plant, joint.controller,
+                                                joint.uncertainty_weight, order, points=FAST_POINTS)
+            for order in (3, 4)}
+    band = fits[4].tightness.band
+    grid = np.logspace(math.log10(band[0]), math.log10(band[1]), FAST_POINTS)
+    target = 1.1 / dense_e(joint, grid)
+    active = target >= 0.1
+    hand = hand_equation_23_part(joint)
+    for mask in (np.ones(grid.size, bool), active):
+        reference = tightness(hand, grid[mask], target[mask])
+        four = tightness(fits[4].system, grid[mask], target[mask])
+        three = tightness(fits[3].system, grid[mask], target[mask])
+        assert four.mean < reference.mean and four.maximum < reference.maximum
+        assert three.mean < reference.mean
+    assert tightness(fits[4].system, grid, target).mean == pytest.approx(fits[4].tightness.mean, rel=1e-9)
+
+
+def test_the_floor_trades_low_frequency_tightness_for_tightness_where_it_matters(joint):
+    """floor = 0 minimises the plain integral over the band; the default floor counts only
+    where |W_TD| is not negligible, and wins there."""
+    plain = robustness_weight_from_bound(joint.nominal_plant, joint.controller, joint.uncertainty_weight,
+                                         4, floor=0.0, points=FAST_POINTS)
+    floored = robustness_weight_from_bound(joint.nominal_plant, joint.controller, joint.uncertainty_weight,
+                                           4, points=FAST_POINTS)
+    assert plain.certified and floored.certified
+    grid = np.logspace(math.log10(plain.tightness.band[0]), math.log10(plain.tightness.band[1]), FAST_POINTS)
+    target = 1.1 / dense_e(joint, grid)
+    active = target >= 0.1
+    assert plain.tightness.mean < floored.tightness.mean
+    assert tightness(floored.system, grid[active], target[active]).mean < \
+        tightness(plain.system, grid[active], target[active]).mean
+    assert abs(floored.system(0j)) < 0.1
 
 
 def test_fitted_performance_weight_keeps_the_integrators_and_is_certified(joint):
@@ -211,7 +248,7 @@ def test_first_order_fit_is_the_brute_force_optimum_of_the_closed_form_bound():
     W = g (s/wz + 1)/(s/wp + 1) beats every (wz, wp) of a 120 x 120 log grid with exact gain."""
     margin = 0.05
     fit = robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, 0.5 + 0 * S, 1,
-                                       margin=margin, points=FAST_POINTS)
+                                       margin=margin, floor=0.0, points=FAST_POINTS)
     omega = np.logspace(-6, 8, 400_000)
     inverse = 0.5 * omega / (np.sqrt(omega**2 + KP**2) - 0.5 * KP)
     ratio = np.abs(fit.system(1j * omega)) / inverse
@@ -318,6 +355,8 @@ def test_invalid_fit_options_are_rejected(joint):
         robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, 0.5 + 0 * S, 1, margin=-1.0)
     with pytest.raises(InvalidGridError, match="points must be an integer >= 2"):
         robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, 0.5 + 0 * S, 1, points=1)
+    with pytest.raises(ValueError, match="floor must be a finite number >= 0"):
+        robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, 0.5 + 0 * S, 1, floor=-1.0)
     with pytest.raises(ValueError, match="max_refinements must be an integer >= 0"):
         robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, 0.5 + 0 * S, 1, max_refinements=-1)
 

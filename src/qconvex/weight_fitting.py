@@ -36,7 +36,11 @@ covers complex and real pairs).  With d_k = log|W(jw_k)| - log m(w_k), the fit s
     minimise  sum_k c_k d_k   subject to   d_k >= 0 on the grid,
 
 c_k the trapezoid weights of the grid in log w (the integral of log(|W|/m) over log
-frequency), by SLSQP with analytic gradients, started from several points: a chain
+frequency).  With a floor f > 0, d_k in the objective is replaced by
+log(|W_k|^2 + f^2)/2 - log(m_k^2 + f^2)/2, so that decades where both |W| and m are
+far below f (for W_TD: below the loop's crossover, where |W_TD Q| < 1 is slack for any
+fit) do not dominate the integral; the constraints d_k >= 0 are unchanged.  The
+problem is solved by SLSQP with analytic gradients, started from several points: a chain
 that raises the order one step at a time from the best constant weight (inserting a
 cancelling pole-zero pair, so each order starts as good as the previous one), a
 model-based start (balanced truncation of the loop function that dominates the
@@ -57,6 +61,7 @@ from typing import Callable, Sequence
 import control
 import numpy as np
 import scipy.optimize
+import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 from . import polynomial
@@ -90,6 +95,11 @@ __all__ = [
 
 #: Default relative margin of (23) and (27): E |W_TD| >= 1.1 and |W_C| >= 1.1 |W_SD S0|.
 DEFAULT_MARGIN = 0.1
+#: Default floor of the W_TD objective: magnitudes well below it do not count in the
+#: tightness being minimised.  |Q| is at most about 1 (Q(0) = 1), so where |W_TD|
+#: < 0.1 the bound |W_TD Q| < 1 of (25) is slack whatever the fit; without a floor
+#: the decades where 1/E is tiny (below the loop's crossover) dominate the integral.
+ROBUSTNESS_FLOOR = 0.1
 #: Default number of log-spaced points of a fit grid.
 DEFAULT_POINTS = 400
 #: Default decades by which a fit grid extends beyond the loop's corner frequencies.
@@ -355,7 +365,7 @@ def certify_robustness_weight(
     >>> certificate = certify_robustness_weight(case.nominal_plant, case.controller,
     ...     case.uncertainty_weight, case.robustness_weight, margin=0.1)
     >>> certificate.proven, round(certificate.worst_margin, 3)
-    (True, 0.106)
+    (True, 0.107)
     """
     inequality = robustness_inequality(plant, controller, uncertainty_weight, robustness_weight)
     return certify(inequality, margin, time_limit=time_limit)
@@ -415,6 +425,15 @@ class BoundData:
     def robustness_weight(self, margin: float = DEFAULT_MARGIN) -> control.FrequencyResponseData:
         """W_TD as frequency data, |W_TD| = (1 + margin) / E (zero phase).
 
+        Parameters
+        ----------
+        margin : float, optional
+            Relative margin of (23), >= 0.
+
+        Returns
+        -------
+        control.FrequencyResponseData
+
         Raises
         ------
         ValueError
@@ -426,6 +445,15 @@ class BoundData:
 
     def performance_weight(self, margin: float = DEFAULT_MARGIN) -> control.FrequencyResponseData:
         """W_C as frequency data, |W_C| = (1 + margin) |W_SD S0| (zero phase).
+
+        Parameters
+        ----------
+        margin : float, optional
+            Relative margin of (27), >= 0.
+
+        Returns
+        -------
+        control.FrequencyResponseData
 
         Raises
         ------
@@ -832,31 +860,51 @@ class FittedWeight:
 
 @dataclass(frozen=True, eq=False)
 class _Problem:
-    """Grid data of one fit: frequencies, log target and objective weights.
+    """Grid data of one fit: frequencies, log target, objective weights and floor.
 
     The objective weights are the trapezoid weights in log w of the caller's grid;
     points added by a refinement carry weight 0 (they only add constraints), so the
-    objective stays the integral over the caller's band.
+    objective stays the integral over the caller's band.  With a floor f > 0 the
+    integrand is log(|W|, f) - log(m, f), where log(x, f) = log(x^2 + f^2) / 2 is a
+    smooth log max(x, f): magnitudes well below the floor do not count.
     """
 
     omega: FloatArray
     log_target: FloatArray
     weights: FloatArray
+    log_floor: float = -math.inf
 
     @classmethod
     def build(cls, omega: FloatArray, log_target: FloatArray,
-              objective_grid: FloatArray | None = None) -> "_Problem":
+              objective_grid: FloatArray | None = None, floor: float = 0.0) -> "_Problem":
+        log_floor = math.log(floor) if floor > 0 else -math.inf
         if objective_grid is None:
-            return cls(omega, log_target, _log_weights(omega))
+            return cls(omega, log_target, _log_weights(omega), log_floor)
         weights = np.zeros(omega.size)
         index = np.searchsorted(omega, objective_grid)
         weights[index] = _log_weights(objective_grid)
-        return cls(omega, log_target, weights)
+        return cls(omega, log_target, weights, log_floor)
+
+    def floored(self, log_value: FloatArray) -> FloatArray:
+        """log(x, f) of the class notes, from log x."""
+        if self.log_floor == -math.inf:
+            return log_value
+        return 0.5 * np.logaddexp(2.0 * log_value, 2.0 * self.log_floor)
+
+    def slope(self, log_value: FloatArray) -> FloatArray | float:
+        """d log(x, f) / d log x = x^2 / (x^2 + f^2)."""
+        if self.log_floor == -math.inf:
+            return 1.0
+        return scipy.special.expit(2.0 * (log_value - self.log_floor))
+
+    def objective(self, log_weight: FloatArray) -> float:
+        """sum_k c_k (log(|W_k|, f) - log(m_k, f))."""
+        return float(self.weights @ (self.floored(log_weight) - self.floored(self.log_target)))
 
 
 @dataclass(frozen=True, eq=False)
 class _Candidate:
-    """A fitted shape with its exact gain (min_k d_k = 0) and objective sum c_k d_k."""
+    """A fitted shape with its exact gain (min_k d_k = 0) and its objective."""
 
     shape: _Shape
     theta: FloatArray
@@ -872,12 +920,11 @@ def _exact_gain(problem: _Problem, shape: _Shape, theta: FloatArray) -> _Candida
     """The smallest gain with d_k >= 0 on the grid, and the objective it gives."""
     value, _ = shape.log_magnitude(theta, problem.omega, jacobian=False)
     log_gain = float(np.max(problem.log_target - value))
-    objective = float(problem.weights @ (log_gain + value - problem.log_target))
-    return _Candidate(shape, theta.copy(), log_gain, objective)
+    return _Candidate(shape, theta.copy(), log_gain, problem.objective(log_gain + value))
 
 
 def _least_squares(problem: _Problem, shape: _Shape, theta: FloatArray) -> FloatArray:
-    """Fit log|W| to log m in weighted least squares (two-sided), gain free."""
+    """Fit log(|W|, f) to log(m, f) in weighted least squares (two-sided), gain free."""
     omega = problem.omega
     root = np.sqrt(problem.weights)
     lower, upper = shape.bounds(omega)
@@ -885,14 +932,16 @@ def _least_squares(problem: _Problem, shape: _Shape, theta: FloatArray) -> Float
     start_value, _ = shape.log_magnitude(theta, omega, jacobian=False)
     x0 = np.concatenate([[problem.weights @ (problem.log_target - start_value)],
                          np.clip(theta, lower + interior, upper - interior)])
+    target = problem.floored(problem.log_target)
 
     def residual(x: FloatArray) -> FloatArray:
         value, _ = shape.log_magnitude(x[1:], omega, jacobian=False)
-        return root * (x[0] + value - problem.log_target)
+        return root * (problem.floored(x[0] + value) - target)
 
     def jacobian(x: FloatArray) -> FloatArray:
-        _, matrix = shape.log_magnitude(x[1:], omega)
-        return root[:, None] * np.column_stack([np.ones(omega.size), matrix])
+        value, matrix = shape.log_magnitude(x[1:], omega)
+        slope = root * problem.slope(x[0] + value)
+        return slope[:, None] * np.column_stack([np.ones(omega.size), matrix])
 
     result = scipy.optimize.least_squares(
         residual, x0, jac=jacobian, method="trf",
@@ -903,7 +952,7 @@ def _least_squares(problem: _Problem, shape: _Shape, theta: FloatArray) -> Float
 
 
 def _one_sided(problem: _Problem, shape: _Shape, theta: FloatArray) -> FloatArray:
-    """SLSQP: minimise sum c_k d_k subject to d_k >= 0 (gain and shape together)."""
+    """SLSQP: minimise the objective subject to d_k >= 0 (gain and shape together)."""
     omega = problem.omega
     lower, upper = shape.bounds(omega)
     start = _exact_gain(problem, shape, np.clip(theta, lower, upper))
@@ -911,8 +960,9 @@ def _one_sided(problem: _Problem, shape: _Shape, theta: FloatArray) -> FloatArra
 
     def objective(x: FloatArray) -> tuple[float, FloatArray]:
         value, matrix = shape.log_magnitude(x[1:], omega)
-        d = x[0] + value - problem.log_target
-        return float(problem.weights @ d), np.concatenate([[1.0], problem.weights @ matrix])
+        log_weight = x[0] + value
+        weights = problem.weights * problem.slope(log_weight)
+        return problem.objective(log_weight), np.concatenate([[np.sum(weights)], weights @ matrix])
 
     def constraint(x: FloatArray) -> FloatArray:
         value, _ = shape.log_magnitude(x[1:], omega, jacobian=False)
@@ -959,9 +1009,9 @@ def _search(
     the frequency of the largest log ratio and at the band's centre.
     """
     omega = problem.omega
-    floor = omega[0] / 10.0**PARAMETER_DECADES
+    root_floor = omega[0] / 10.0**PARAMETER_DECADES
     shape = _Shape.of_degrees(excess, 0, integrators)
-    theta = shape.parameters_from_roots(np.full(excess, -omega[-1]), [], floor, shape.bounds(omega))
+    theta = shape.parameters_from_roots(np.full(excess, -omega[-1]), [], root_floor, shape.bounds(omega))
     assert theta is not None
     current = _polish(problem, shape, theta, least_squares_first=False)
     fits = 1
@@ -975,7 +1025,7 @@ def _search(
         best: _Candidate | None = None
         for place in places:
             theta = shape.parameters_from_roots(
-                np.append(zeros, -place), np.append(poles, -place), floor, shape.bounds(omega))
+                np.append(zeros, -place), np.append(poles, -place), root_floor, shape.bounds(omega))
             if theta is None:  # pragma: no cover - the root counts match by construction
                 continue
             for least_squares_first in (False, True):
@@ -990,7 +1040,7 @@ def _search(
     for start_zeros, start_poles in initial:
         if deadline.expired():
             break
-        theta = final_shape.parameters_from_roots(start_zeros, start_poles, floor, final_shape.bounds(omega))
+        theta = final_shape.parameters_from_roots(start_zeros, start_poles, root_floor, final_shape.bounds(omega))
         if theta is None:
             continue
         for least_squares_first in (False, True):
@@ -1134,8 +1184,10 @@ def _fit_and_certify(
     max_gain_raises: int,
     time_limit: float | None,
     description: str,
+    floor: float = 0.0,
 ) -> FittedWeight:
     """Fit on the grid, then certify, refine the grid, raise the gain; see the module notes."""
+    floor = _check_floor(floor)
     for name, value in (("max_refinements", max_refinements), ("max_gain_raises", max_gain_raises)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
             raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
@@ -1144,7 +1196,7 @@ def _fit_and_certify(
     original_target = log_target(original)
     # the pad gives the strict continuous certificate room; plain data fits need none
     pad = math.log1p(FIT_PAD if inequality_of is not None else DATA_PAD)
-    problem = _Problem.build(omega, original_target + pad)
+    problem = _Problem.build(omega, original_target + pad, floor=floor)
     candidate, fits = _search(problem, order, excess, integrators, initial, deadline)
     system = _system(candidate)[0]
     certificate: MagnitudeCertificate | None = None
@@ -1158,7 +1210,7 @@ def _fit_and_certify(
             if added.size == 0:
                 break
             omega = np.unique(np.concatenate([problem.omega, added]))
-            problem = _Problem.build(omega, log_target(omega) + pad, original)
+            problem = _Problem.build(omega, log_target(omega) + pad, original, floor)
             refined = _polish(problem, candidate.shape, candidate.theta, least_squares_first=False)
             fits += 1
             refinements += 1
@@ -1197,6 +1249,13 @@ def _fit_and_certify(
     )
 
 
+def _check_floor(floor: float) -> float:
+    if isinstance(floor, bool) or not isinstance(floor, (int, float, np.floating)) \
+            or not math.isfinite(floor) or floor < 0:
+        raise ValueError(f"floor must be a finite number >= 0, got {floor!r}")
+    return float(floor)
+
+
 def _remaining(deadline: Deadline) -> float | None:
     """Time for one certificate: what is left, but at least its own default share."""
     if deadline.time_limit is None:
@@ -1212,6 +1271,7 @@ def fit_upper_bound(
     excess: int = 0,
     integrators: int = 0,
     initial: Sequence[tuple[ArrayLike, ArrayLike]] = (),
+    floor: float = 0.0,
     time_limit: float | None = DEFAULT_TIME_LIMIT,
 ) -> FittedWeight:
     """Fit a stable, minimum-phase W with |W(jw_k)| >= m_k on a grid, as tightly as possible.
@@ -1230,6 +1290,9 @@ def fit_upper_bound(
         Exact poles at s = 0 of W (W = F / s^integrators).
     initial : sequence of (zeros, poles), optional
         Further starting points (roots of a weight of the requested degrees).
+    floor : float, optional
+        Magnitude below which the tightness does not count in the objective (0: the
+        plain integral of log(|W|/m)); see Notes.
     time_limit : float or None, optional
         Seconds.
 
@@ -1251,7 +1314,9 @@ def fit_upper_bound(
     -----
     Minimises the trapezoid integral of log(|W|/m) over log w subject to |W| >= m at
     every grid point (module notes); the gain is the smallest that satisfies the bound
-    at the grid points, raised by the relative pad ``DATA_PAD`` against rounding.
+    at the grid points, raised by the relative pad ``DATA_PAD`` against rounding.  With
+    a floor f > 0 the integrand is log(|W|^2 + f^2)/2 - log(m^2 + f^2)/2, a smooth
+    log max(|W|, f) - log max(m, f).
 
     Examples
     --------
@@ -1274,7 +1339,7 @@ def fit_upper_bound(
         omega=omega, log_target=log_target, order=order, excess=excess,
         integrators=integrators, margin=0.0, initial=initial, inequality_of=None,
         max_refinements=0, max_gain_raises=0, time_limit=time_limit,
-        description="upper bound of magnitude data",
+        description="upper bound of magnitude data", floor=floor,
     )
 
 
@@ -1286,6 +1351,7 @@ def robustness_weight_from_bound(
     *,
     margin: float = DEFAULT_MARGIN,
     excess: int = 0,
+    floor: float = ROBUSTNESS_FLOOR,
     frequencies: ArrayLike | None = None,
     points: int = DEFAULT_POINTS,
     decades: float = DEFAULT_DECADES,
@@ -1307,6 +1373,10 @@ def robustness_weight_from_bound(
         Relative margin of (23): the target is m = (1 + margin) / E(w).
     excess : int, optional
         Numerator degree minus ``order`` (W_TD may be improper by up to k, (29)).
+    floor : float, optional
+        Magnitude below which the tightness of W_TD does not count in the objective
+        (see :func:`fit_upper_bound` and ``ROBUSTNESS_FLOOR``); 0 minimises the plain
+        integral of log(|W_TD| / m) over the grid.
     frequencies : array_like, optional
         The fit grid; default ``points`` log-spaced frequencies over the loop's and
         W_T's corner frequencies widened by ``decades``.  The objective is the
@@ -1391,7 +1461,7 @@ def robustness_weight_from_bound(
         margin=margin, initial=_model_starts(model, order, excess, omega),
         inequality_of=inequality_of, max_refinements=max_refinements,
         max_gain_raises=max_gain_raises, time_limit=time_limit,
-        description="robustness weight W_TD of (23)",
+        description="robustness weight W_TD of (23)", floor=floor,
     )
 
 
@@ -1402,6 +1472,7 @@ def performance_weight_from_sensitivity(
     order: int,
     *,
     margin: float = DEFAULT_MARGIN,
+    floor: float = 0.0,
     frequencies: ArrayLike | None = None,
     points: int = DEFAULT_POINTS,
     decades: float = DEFAULT_DECADES,
@@ -1425,6 +1496,9 @@ def performance_weight_from_sensitivity(
         Number of poles of F (W_C has ``order`` + q + 1 poles).
     margin : float, optional
         Relative margin: the target is (1 + margin) |W_SD S0|.
+    floor : float, optional
+        As for :func:`fit_upper_bound`; 0 (the default) because W_C (1 - Q) matters at
+        every frequency below the crossover, where |W_C| is large.
     frequencies, points, decades, max_refinements, max_gain_raises, time_limit
         As for :func:`robustness_weight_from_bound`.
 
@@ -1484,7 +1558,7 @@ def performance_weight_from_sensitivity(
         margin=margin, initial=_model_starts(model, order, 0, omega),
         inequality_of=inequality_of, max_refinements=max_refinements,
         max_gain_raises=max_gain_raises, time_limit=time_limit,
-        description="performance weight W_C of (27)",
+        description="performance weight W_C of (27)", floor=floor,
     )
 
 
