@@ -53,6 +53,7 @@ from .errors import (
 )
 from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
+from .hinf import HinfLimit, hinf_limit
 from .magnitude_bounds import MagnitudeCertificate
 from .problem import InnerLoopProblem
 from .qfilter import FilterCoefficients, make_q_filter
@@ -101,6 +102,8 @@ __all__ = [
     "makeweight",
     "integral_weight",
     "frequency_data_weight",
+    "hinf_limit",
+    "HinfLimit",
     "bound_data",
     "BoundData",
     "robustness_weight_from_bound",
