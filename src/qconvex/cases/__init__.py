@@ -1,5 +1,15 @@
 """Built-in DOB design cases (plants, outer controllers and weights), importable as data.
 
+=======================  ===========================================================
+name                     plant
+=======================  ===========================================================
+``two_inertia_joint``    ZFA01 robot joint (ARCS6), motor side, rigid Pn, k = 2
+``hdd_nss_v1``           NSS/MSS HDD benchmark v1 (Hirata & Hara), 30 plants, Td = 10 us
+``hdd_nss_v2``           NSS/MSS HDD benchmark v2, 54 plants, Td = 10 us
+``hdd_fpw``              Franklin-Powell-Workman HDD (MathWorks), 27 plants, Td = 10 us
+``rotary_flexible_link`` Quanser SRV02 rotary flexible link, voltage input, 9 plants
+=======================  ===========================================================
+
 >>> from qconvex.cases import load_case, CASE_NAMES
 >>> case = load_case("two_inertia_joint")
 >>> problem = case.inner_loop_problem(1)
@@ -11,12 +21,19 @@ from types import MappingProxyType
 from typing import Callable, Mapping
 
 from .base import BenchmarkCase
+from .hdd_fpw import hdd_fpw
+from .hdd_nss import hdd_nss_v1, hdd_nss_v2
+from .rotary_flexible_link import rotary_flexible_link
 from .two_inertia_joint import two_inertia_joint
 
 __all__ = ["BenchmarkCase", "load_case", "CASE_NAMES"]
 
 _FACTORIES: Mapping[str, Callable[[], BenchmarkCase]] = MappingProxyType({
     "two_inertia_joint": two_inertia_joint,
+    "hdd_nss_v1": hdd_nss_v1,
+    "hdd_nss_v2": hdd_nss_v2,
+    "hdd_fpw": hdd_fpw,
+    "rotary_flexible_link": rotary_flexible_link,
 })
 
 #: Names accepted by :func:`load_case`.
