@@ -142,9 +142,55 @@ def zpk_cascade(zeros: ArrayLike, poles: ArrayLike, gain: float) -> Realization:
         raise ValueError(f"improper: {z.size} zeros but only {p.size} poles")
     if p.size == 0:
         return Realization(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[float(gain)]]))
-    sections = scipy.signal.zpk2sos(z, p, float(gain), pairing="minimal", analog=True)
+    try:
+        sections = scipy.signal.zpk2sos(z, p, float(gain), pairing="minimal", analog=True)
+    except (IndexError, AssertionError):
+        # scipy's analog "minimal" pairing fails when a real pole pair is given the
+        # only real zero and only complex zeros remain (seen with a zero at s = 0
+        # and a repeated real zero that np.roots splits into complex pairs).
+        sections = _simple_sections(z, p, float(gain))
     blocks = [companion(row[2::-1], row[5:2:-1]) for row in sections]
     return series(blocks)
+
+
+def _simple_sections(zeros: NDArray[np.complex128], poles: NDArray[np.complex128], gain: float) -> NDArray[np.float64]:
+    """Second-order sections (rows b0 b1 b2 a0 a1 a2, descending) by a plain pairing.
+
+    Poles: each conjugate pair is a section, real poles are grouped two by two in
+    order of magnitude (one left over if odd).  Zeros: conjugate pairs go to the
+    second-order sections nearest in magnitude, real zeros fill what is left.  Any
+    such grouping realises the same transfer function; the nearness only keeps the
+    sections' gains moderate.  Needs len(zeros) <= len(poles).
+    """
+    def split(values: NDArray[np.complex128]) -> tuple[list[complex], list[float]]:
+        upper = sorted((v for v in values if v.imag > 0), key=abs)
+        real = sorted((float(v.real) for v in values if v.imag == 0), key=abs)
+        return upper, real
+
+    zeros = np.where(np.abs(zeros.imag) <= 1e-14 * np.abs(zeros), zeros.real, zeros)
+    poles = np.where(np.abs(poles.imag) <= 1e-14 * np.abs(poles), poles.real, poles)
+    pole_pairs, real_poles = split(poles)
+    zero_pairs, real_zeros = split(zeros)
+    groups = [[p, np.conj(p)] for p in pole_pairs]
+    groups += [real_poles[i:i + 2] for i in range(0, len(real_poles), 2)]
+    assigned: list[list[complex]] = [[] for _ in groups]
+    for pair in zero_pairs:
+        free = [i for i, g in enumerate(groups) if len(g) == 2 and not assigned[i]]
+        best = min(free, key=lambda i: abs(abs(groups[i][0]) - abs(pair)))
+        assigned[best] = [pair, np.conj(pair)]
+    for zero in real_zeros:
+        free = [i for i, g in enumerate(groups) if len(assigned[i]) < len(g)]
+        best = min(free, key=lambda i: abs(abs(groups[i][0]) - abs(zero)))
+        assigned[best].append(zero)
+    rows = []
+    for group, section_zeros in zip(groups, assigned):
+        numerator = np.real(np.poly(section_zeros)) if section_zeros else np.ones(1)
+        denominator = np.real(np.poly(group))
+        rows.append(np.concatenate([np.pad(numerator, (3 - numerator.size, 0)),
+                                    np.pad(denominator, (3 - denominator.size, 0))]))
+    sections = np.array(rows)
+    sections[0, :3] *= gain
+    return sections
 
 
 def series(blocks: Sequence[Realization]) -> Realization:
