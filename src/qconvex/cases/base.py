@@ -139,15 +139,39 @@ class BenchmarkCase:
             )
 
     def sensitivity_weight(self, internal_model_order: int) -> control.TransferFunction:
-        """W_SD of (19): (w_s / s)^(q+1), exact integrators."""
+        """W_SD of (19): (w_s / s)^(q+1), exact integrators.
+
+        Parameters
+        ----------
+        internal_model_order : int
+            q >= 0.
+        """
         return integral_weight(internal_model_order, self.sensitivity_crossover)
 
     def performance_weight(self, internal_model_order: int) -> control.TransferFunction:
-        """W_C of (29): performance_margin * W_SD, which satisfies (27)."""
+        """W_C of (29): performance_margin * W_SD, which satisfies (27).
+
+        Parameters
+        ----------
+        internal_model_order : int
+            q >= 0.
+        """
         return self.performance_margin * self.sensitivity_weight(internal_model_order)
 
     def inner_loop_problem(self, internal_model_order: int) -> InnerLoopProblem:
-        """Problem (29) for internal-model order q: W_C with q + 1 integrators, W_TD."""
+        """Problem (29) for internal-model order q: W_C with q + 1 integrators, W_TD.
+
+        Parameters
+        ----------
+        internal_model_order : int
+            q >= 0.
+
+        Examples
+        --------
+        >>> from qconvex.cases import load_case
+        >>> load_case("hdd_fpw").inner_loop_problem(1).performance.integrators
+        2
+        """
         return InnerLoopProblem(self.performance_weight(internal_model_order), self.robustness_weight)
 
     def structures(self, internal_model_order: int) -> tuple[Structure, ...]:
@@ -155,6 +179,11 @@ class BenchmarkCase:
 
         o = 0 is the classical filter (binomial, Butterworth, Bessel); larger orders
         leave numerator coefficients free for the optimising methods.
+
+        Parameters
+        ----------
+        internal_model_order : int
+            q >= 0.
         """
         k, q = self.relative_degree, internal_model_order
         return tuple(Structure(k + q + extra, k, q) for extra in self.order_offsets)
@@ -189,6 +218,11 @@ class BenchmarkCase:
     def multiplicative_errors(self, omega: ArrayLike) -> NDArray[np.complex128]:
         """Delta_i(jw) = P_i(jw) e^(-j w Td) / Pn(jw) - 1 for every perturbed plant.
 
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies in rad/s.
+
         Returns
         -------
         ndarray of complex, shape (len(perturbed_plants), len(omega))
@@ -199,11 +233,23 @@ class BenchmarkCase:
                          for plant in self.perturbed_plants])
 
     def uncertainty_envelope(self, omega: ArrayLike) -> NDArray[np.float64]:
-        """max_i |Delta_i(jw)|, the quantity W_T bounds in (15)."""
+        """max_i |Delta_i(jw)|, the quantity W_T bounds in (15).
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies in rad/s.
+        """
         return np.max(np.abs(self.multiplicative_errors(omega)), axis=0)
 
     def robustness_bound(self, omega: ArrayLike) -> NDArray[np.float64]:
-        """E(w) = |W_T^-1(jw) (1 + L(jw))| - |L(jw)| of (23); |W_TD^-1| must stay below it."""
+        """E(w) = |W_T^-1(jw) (1 + L(jw))| - |L(jw)| of (23); |W_TD^-1| must stay below it.
+
+        Parameters
+        ----------
+        omega : array_like
+            Frequencies in rad/s.
+        """
         s = 1j * np.asarray(omega, dtype=float)
         loop = self.loop_gain(s)
         return np.abs(1.0 + loop) / np.abs(self.uncertainty_weight(s)) - np.abs(loop)

@@ -12,7 +12,7 @@ in % of track width:
 
 (a, b, zeta, f [Hz]) = (1.15e-5, -5.75e-3, 0.05, 70), (0, 0.0230, 0.005, 2200),
 (0, 0.8185, 0.05, 4000), (0.0273, 0.1642, 0.005, 9000), w_i = 2 pi f_i.
-Gf(0) = sum b_i = 1, so the rigid-body part is Pn = 1e6 / (s (s + 12.5)),
+Gf(0) = sum b_i = 0.99995, so the rigid-body part is Pn = 1e6 / (s (s + 12.5)),
 minimum phase with relative degree 2 (the elastic G has relative degree 3).
 The delay of 1e-5 s is :attr:`BenchmarkCase.delay`.
 
@@ -30,10 +30,11 @@ continuous frequency where the check is a norm):
 * W_T = 0.22 ((s/3700 + 1)/(s/27000 + 1))^3: among k ((s/z + 1)/(s/p + 1))^r with
   r <= 3 and plateau <= 100, the one with the smallest |W_T| at 3000 rad/s after
   scaling k to cover the envelope of |P/Pn - 1| with a margin of 1.2 (the floor
-  0.22 covers the gain change and the 70 Hz mode, 0.19).
+  0.22 covers the gain change and the 70 Hz mode, 0.19).  Coverage margin 1.22.
 * ||W_T T0||_inf = 0.29 < 1 (section 2.3).
-* W_TD = 0.43 ((s/4100 + 1)/(s/25600 + 1))^3: smallest |W_TD| at 4000 rad/s
-  in the same family with |W_TD^-1| <= E / 1.1, (23).
+* W_TD = s/(s + 280) * 0.42 ((s/4210 + 1)/(s/27500 + 1))^3: smallest |W_TD| at
+  4000 rad/s among s/(s + w0) k ((s/z + 1)/(s/p + 1))^r with |W_TD^-1| <= E / 1.1;
+  min over w of E |W_TD| is 1.13, so (23) holds strictly.
 * W_SD = (w_s/s)^(q+1) with w_s = wc = 1000 rad/s, W_C = 1.35 W_SD (1.35 > 1.27, (27)).
 """
 

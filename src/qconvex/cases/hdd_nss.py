@@ -44,18 +44,21 @@ resonance frequencies, and on continuous frequency where the check is a norm):
   r <= 4, with plateau <= 100, the one with the smallest |W_T| at 8000 rad/s after
   scaling k to cover the envelope with a margin of 1.2.  Conservative between
   5 and 20 krad/s: the envelope jumps from 3 to 28 between 3.0 and 3.5 kHz and no
-  low-order weight follows it.
+  low-order weight follows it.  Coverage margin (min |W_T| / max |Delta|): 1.19.
 * W_T (v2) = 0.16 ((s/3680 + 1)/(s/15600 + 1))^4 times three resonance bumps
   (:func:`~qconvex.cases.shapes.resonance_bump`) centred on the 7.0, 12.3 and
   16.4 kHz bands (centre frequencies 6947, 12207, 16276 Hz, numerator/denominator
   damping 0.09/0.015, 0.15/0.015, 0.15/0.015): the halved damping of these modes
   makes |P/Pn - 1| peak at 110, 220 and 220, which a plateau cannot cover without
-  ruining the band below.
-* ||W_T T0||_inf: 0.35 (v1), 0.62 (v2) < 1, the precondition of section 2.3.
-* W_TD (v1) = 0.38 ((s/4060 + 1)/(s/18000 + 1))^4, W_TD (v2) = 0.49
-  ((s/4960 + 1)/(s/22000 + 1))^4 times the same three bumps: chosen like W_T
-  (smallest |W_TD| at 5000 rad/s with |W_TD^-1| <= E / 1.1), so (23) holds with a
-  margin of at least 1.1 on the grid.
+  ruining the band below.  Coverage margin: 1.25.
+* ||W_T T0||_inf: 0.35 (v1), 0.65 (v2) < 1, the precondition of section 2.3.
+* W_TD (v1) = s/(s + 1300) * 0.47 ((s/4210 + 1)/(s/17500 + 1))^4, W_TD (v2) =
+  s/(s + 900) * 0.44 ((s/4670 + 1)/(s/21750 + 1))^4 times the same three bumps:
+  among s/(s + w0) k ((s/z + 1)/(s/p + 1))^r with k scaled so that
+  |W_TD^-1| <= E / 1.1, the smallest |W_TD| at 5000 rad/s.  The high-pass factor
+  follows E(w) -> inf at DC (|L| -> inf); without it the floor k ~ 0.45 makes the
+  classical q = 2 filters (|Q| peaks near 2.5) infeasible.  Min over w of E |W_TD|:
+  1.12 for both, so (23) holds strictly.
 * W_SD = (w_s/s)^(q+1) with w_s = wc = 1600 rad/s (gamma > 1 means the DOB
   rejects disturbances beyond the outer-loop bandwidth), W_C = 1.5 W_SD
   (1.5 > 1.40, (27)).

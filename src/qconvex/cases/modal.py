@@ -87,7 +87,7 @@ def hertz_modes(
             f"frequencies, dampings and gains must have one entry per mode, got lengths "
             f"{f.size}, {z.size}, {g.size}"
         )
-    return tuple(Mode(2.0 * np.pi * fi, zi, (0.0, gi)) for fi, zi, gi in zip(f, z, g))
+    return tuple(Mode(2.0 * np.pi * float(fi), float(zi), (0.0, float(gi))) for fi, zi, gi in zip(f, z, g))
 
 
 def modal_sum(modes: tuple[Mode, ...], gain: float = 1.0) -> control.TransferFunction:

@@ -46,11 +46,11 @@ Outer controller and weights (checked by the test suite):
   damping 0.3): among k s (s + z)/(s^2 + 2 zeta w s + w^2), the one least
   conservative over 5..200 rad/s with |W_T(3j)| <= 0.045 after scaling k to cover
   the envelope with a margin of 1.2.  It tends to 1.67 > 1.2 Jl/Jeq (the
-  high-frequency error of the rigid model).
+  high-frequency error of the rigid model).  Coverage margin 1.20.
 * ||W_T T0||_inf = 0.31 < 1 (section 2.3).
-* W_TD = 2.27 s^2 / (s^2 + 4.368 s + 477.0) (resonance at 21.84 rad/s, damping
+* W_TD = 2.28 s^2 / (s^2 + 4.368 s + 477.0) (resonance at 21.84 rad/s, damping
   0.1): smallest |W_TD(6j)| among k s (s + z)/(s^2 + 2 zeta w s + w^2) (z = 0
-  allowed) with |W_TD^-1| <= E / 1.1, (23).  It forces |Q| below 0.09 at 22 rad/s:
+  allowed) with |W_TD^-1| <= E / 1.1; min over w of E |W_TD| is 1.10, (23).  It forces |Q| below 0.09 at 22 rad/s:
   the link resonance limits the DOB bandwidth to a few rad/s.
 * W_SD = (w_s/s)^(q+1) with w_s = wc = 4 rad/s, W_C = 1.25 W_SD (1.25 > 1.17, (27)).
 """

@@ -51,7 +51,7 @@ def band_rise(gain: float, zero: float, pole: float, power: int) -> control.Tran
     Examples
     --------
     >>> W = band_rise(0.1, 10.0, 1000.0, 2)
-    >>> round(abs(W(1e9j)), 6)
+    >>> round(float(abs(W(1e9j))), 6)
     1000.0
     """
     gain, zero, pole = _positive("gain", gain), _positive("zero", zero), _positive("pole", pole)
@@ -81,7 +81,7 @@ def high_pass(corner: float) -> control.TransferFunction:
 
     Examples
     --------
-    >>> round(abs(high_pass(10.0)(10j)) ** 2, 12)
+    >>> round(float(abs(high_pass(10.0)(10j))) ** 2, 12)
     0.5
     """
     return control.tf([1.0, 0.0], [1.0, _positive("corner", corner)])
@@ -111,7 +111,7 @@ def resonance_bump(frequency: float, numerator_damping: float, denominator_dampi
     Examples
     --------
     >>> B = resonance_bump(100.0, 0.2, 0.02)
-    >>> round(abs(B(100j)), 9)
+    >>> round(float(abs(B(100j))), 9)
     10.0
     """
     w = _positive("frequency", frequency)
@@ -147,7 +147,7 @@ def lead(plant: control.TransferFunction, crossover: float, ratio: float) -> con
     >>> import control
     >>> P = control.tf([1.0], [1.0, 0.0, 0.0])
     >>> C = lead(P, 10.0, 4.0)
-    >>> round(abs(P(10j) * C(10j)), 12)
+    >>> round(float(abs(P(10j) * C(10j))), 12)
     1.0
     """
     wc = _positive("crossover", crossover)
@@ -184,7 +184,7 @@ def pi_lead(plant: control.TransferFunction, crossover: float, ratio: float,
     >>> import control
     >>> P = control.tf([1.0], [1.0, 1.0, 1.0])
     >>> C = pi_lead(P, 10.0, 4.0, 8.0)
-    >>> round(abs(P(10j) * C(10j)), 12)
+    >>> round(float(abs(P(10j) * C(10j))), 12)
     1.0
     """
     wc = _positive("crossover", crossover)
