@@ -451,3 +451,13 @@ def test_summary_command_prints_both_tables(capsys):
     out = capsys.readouterr().out
     assert "| rotary_flexible_link | 9      | 0      | 4" in out
     assert "| rotary_flexible_link | 2 | Omega(n=4, k=2, q=2) |" in out
+
+
+@pytest.mark.parametrize("name", ["hdd_nss_v1", "hdd_nss_v2"])
+def test_nss_uncertainty_weight_also_covers_a_half_sample_hold_delay(name):
+    """The module docstring's claim: W_T covers the set with Td + Ts/2 (ZOH stand-in)."""
+    case = load_case(name)
+    held = dataclasses.replace(case, delay=case.delay + case.sampling_time / 2)
+    omega = resonance_grid(case)
+    ratio = np.abs(case.uncertainty_weight(1j * omega)) / held.uncertainty_envelope(omega)
+    assert ratio.min() > 1.15

@@ -59,6 +59,9 @@ resonance frequencies, and on continuous frequency where the check is a norm):
   follows E(w) -> inf at DC (|L| -> inf); without it the floor k ~ 0.45 makes the
   classical q = 2 filters (|Q| peaks near 2.5) infeasible.  Min over w of E |W_TD|:
   1.12 for both, so (23) holds strictly.
+* Sampling (Ts = 37.9 us, Nyquist 83 krad/s) is not modelled (issue 5); as a
+  first-order stand-in for the zero-order hold, W_T still covers the set with the
+  delay Td + Ts/2 (margins 1.18 for v1, 1.22 for v2; checked in the tests).
 * W_SD = (w_s/s)^(q+1) with w_s = wc = 1600 rad/s (gamma > 1 means the DOB
   rejects disturbances beyond the outer-loop bandwidth), W_C = 1.5 W_SD
   (1.5 > 1.40, (27)).
