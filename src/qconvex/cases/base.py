@@ -78,10 +78,12 @@ class BenchmarkCase:
         W_C = performance_margin * W_SD; exceeds sup |1/(1 + L)| so (27) holds.
     relative_degree : int
         Relative degree of Pn, the smallest admissible k.
+    delay : float
+        Input-output delay Td >= 0 (s) of the true and perturbed plants (transport
+        delay, or computation and hold of a sampled servo).  The rational plants are
+        delay-free; :meth:`plant_response` includes it.
     notes : str
         Free-text remarks (assumptions, conservatism).
-    delay : float
-        Transport delay Td >= 0 (s) of the true and perturbed plants.
     sampling_time : float or None
         The benchmark's sampling period (s), for reference; the case itself is
         continuous time.
@@ -110,8 +112,8 @@ class BenchmarkCase:
     sensitivity_crossover: float
     performance_margin: float
     relative_degree: int
-    notes: str = field(default="")
     delay: float = 0.0
+    notes: str = field(default="")
     sampling_time: float | None = None
     order_offsets: tuple[int, ...] = DEFAULT_ORDER_OFFSETS
     internal_model_orders: tuple[int, ...] = DEFAULT_INTERNAL_MODEL_ORDERS
