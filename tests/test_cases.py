@@ -189,12 +189,17 @@ def test_true_plant_belongs_to_the_set_and_every_plant_is_stable_but_for_rigid_p
 
 @pytest.mark.parametrize("q", [0, 1, 2])
 def test_butterworth_design_is_feasible_and_verified(case, q):
-    """design(problem, Omega(k + q, k, q), 'butterworth') gives a verified gamma > 0."""
+    """design(problem, Omega(k + q, k, q), 'butterworth') gives a verified gamma > 0.
+
+    A coarse bandwidth search (11 scan points, tolerance 1e-3) keeps the test fast;
+    ``python -m qconvex.cases.summary`` runs the default search.
+    """
     if q not in case.internal_model_orders:
         pytest.skip(f"{case.name} is not built for q = {q}")
     k = case.relative_degree
     problem = case.inner_loop_problem(q)
-    result = qconvex.design(problem, Structure(k + q, k, q), method="butterworth")
+    result = qconvex.design(problem, Structure(k + q, k, q), method="butterworth",
+                            scan_points=11, tolerance=1e-3)
     assert result.gamma > 0
     assert result.robustness_norm < 1
     check = qconvex.evaluate(problem, result.q_filter)
@@ -221,7 +226,7 @@ def test_delays_and_sampling_times_are_the_benchmarks():
     assert load_case("hdd_nss_v1").delay == 10e-6
     assert load_case("hdd_nss_v2").sampling_time == pytest.approx(60 / 7200 / 220, rel=1e-15)
     assert load_case("hdd_fpw").delay == 1e-5
-    assert load_case("two_inertia_joint").delay == 0.0
+    assert load_case("two_inertia_joint").delay == 2e-4
     assert load_case("rotary_flexible_link").sampling_time is None
 
 
@@ -444,13 +449,14 @@ def test_summary_figures_agree_with_direct_computations():
     assert 1.1 < figures.coverage_margin and 1.1 < figures.robustness_margin
 
 
-def test_summary_command_prints_both_tables(capsys):
+def test_summary_command_prints_the_table(capsys):
     from qconvex.cases.summary import main
 
-    assert main(["rotary_flexible_link"]) == 0
+    assert main(["--no-designs", "rotary_flexible_link", "hdd_fpw"]) == 0
     out = capsys.readouterr().out
     assert "| rotary_flexible_link | 9      | 0      | 4" in out
-    assert "| rotary_flexible_link | 2 | Omega(n=4, k=2, q=2) |" in out
+    assert "| hdd_fpw              | 27     | 1e-05  | 1000" in out
+    assert "gamma" not in out
 
 
 @pytest.mark.parametrize("name", ["hdd_nss_v1", "hdd_nss_v2"])

@@ -48,9 +48,13 @@ Outer controller and weights (checked by the test suite):
   the envelope with a margin of 1.2.  It tends to 1.67 > 1.2 Jl/Jeq (the
   high-frequency error of the rigid model).  Coverage margin 1.20.
 * ||W_T T0||_inf = 0.31 < 1 (section 2.3).
-* W_TD = 2.28 s^2 / (s^2 + 4.368 s + 477.0) (resonance at 21.84 rad/s, damping
-  0.1): smallest |W_TD(6j)| among k s (s + z)/(s^2 + 2 zeta w s + w^2) (z = 0
-  allowed) with |W_TD^-1| <= E / 1.1; min over w of E |W_TD| is 1.10, (23).  It forces |Q| below 0.09 at 22 rad/s:
+* W_TD = W_E (1 + s/200)^2 with W_E = 2.28 s^2 / (s^2 + 4.368 s + 477.0)
+  (resonance at 21.84 rad/s, damping 0.1): W_E is the smallest |W_E(6j)| among
+  k s (s + z)/(s^2 + 2 zeta w s + w^2) (z = 0 allowed) with |W_E^-1| <= E / 1.1;
+  min over w of E |W_TD| is 1.10, (23).  The factor (1 + s/200)^2 (improper by
+  k = 2, allowed) makes Q roll off at 40 dB/decade above 200 rad/s for sensor noise
+  (25): without it W_E tends to 2.28 and a free-numerator Q may stay at |Q| = 0.44
+  up to 1e4 rad/s (measured with method="socp"), legal but useless for a DOB.  It forces |Q| below 0.09 at 22 rad/s:
   the link resonance limits the DOB bandwidth to a few rad/s.
 * W_SD = (w_s/s)^(q+1) with w_s = wc = 4 rad/s, W_C = 1.25 W_SD (1.25 > 1.17, (27)).
 """
@@ -154,6 +158,8 @@ class LinkParameters:
 SRV02 = Srv02Parameters()
 LINK = LinkParameters()
 CROSSOVER = 4.0
+#: Above this frequency (rad/s) W_TD asks Q to roll off like 1/s^2 (sensor noise).
+NOISE_CORNER = 200.0
 
 
 def flexible_link_plant(link_inertia_scale: float = 1.0, stiffness_scale: float = 1.0) -> control.TransferFunction:
@@ -198,7 +204,7 @@ def rotary_flexible_link() -> BenchmarkCase:
         perturbation_labels=labels,
         controller=control.tf([1.0 / abs(nominal(1j * CROSSOVER))], [1.0]),
         uncertainty_weight=1.67 * s * (s + 3.0) / (s**2 + 13.72 * s + 522.6),
-        robustness_weight=2.28 * s**2 / (s**2 + 4.368 * s + 477.0),
+        robustness_weight=2.28 * s**2 * (s / NOISE_CORNER + 1) ** 2 / (s**2 + 4.368 * s + 477.0),
         sensitivity_crossover=CROSSOVER,
         performance_margin=1.25,
         relative_degree=2,

@@ -1,4 +1,4 @@
-"""The consistency figures of a case, as a table: ``python -m qconvex.cases.summary``.
+"""The consistency figures of a case, as a table: ``python -m qconvex.cases.summary [--no-designs] [NAME ...]``.
 
 For each case: its crossover and phase margin, sup |1/(1 + L)| against the margin
 of W_C (27), the coverage margin of W_T (15) (min over w of |W_T| / max_i |Delta_i|,
@@ -156,15 +156,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     Parameters
     ----------
     argv : sequence of str, optional
-        Case names (default: all of :data:`qconvex.cases.CASE_NAMES`).
+        Case names (default: all of :data:`qconvex.cases.CASE_NAMES`), optionally
+        preceded by ``--no-designs`` to print the consistency table only.
     """
     from ..design import design
     from ..structure import Structure
     from . import CASE_NAMES, load_case
 
-    names = list(argv) if argv else list(CASE_NAMES)
+    arguments = list(argv or ())
+    designs = "--no-designs" not in arguments
+    names = [name for name in arguments if name != "--no-designs"] or list(CASE_NAMES)
     cases = [load_case(name) for name in names]
     print(format_summaries([summarize(case) for case in cases]))
+    if not designs:
+        return 0
     print("\n| case | q | structure | gamma (verified, butterworth) | bandwidth [rad/s] |")
     print("|---|---|---|---|---|")
     for case in cases:
