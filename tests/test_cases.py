@@ -26,7 +26,8 @@ from qconvex.cases.modal import Mode, hertz_modes, modal_sum, modal_sum_response
 from qconvex.cases.rotary_flexible_link import LINK, SRV02, flexible_link_plant
 from qconvex.cases.shapes import band_rise, high_pass, lead, pi_lead, resonance_bump
 from qconvex.cases.two_inertia_joint import elastic_joint_plant
-from qconvex.realization import zpk_cascade
+from qconvex.norms import hinf_norm
+from qconvex.realization import Realization, zpk_cascade
 
 OMEGA = np.logspace(-3, 7, 40001)
 TWO_PI = 2.0 * np.pi
@@ -138,16 +139,20 @@ def test_performance_weight_satisfies_27_strictly(case, q):
 
 
 def test_sensitivity_peak_stays_below_the_performance_margin(case):
-    """sup |1/(1 + L)| < margin on continuous frequency.
+    """sup |1/(1 + L)| < margin on continuous frequency, by two methods.
 
-    Checked by grid and refinement: SLICOT AB13DD (python-control linfnorm) returns
-    1.0 for S0 of the hdd_fpw case, whose real poles and D = 1 defeat its starting
-    estimate, while the true peak is 1.27.
+    Grid plus refinement, and the core's checked Hamiltonian norm.  (Plain SLICOT
+    AB13DD, e.g. python-control's linfnorm, returns 1.0 for S0 of the hdd_fpw case,
+    whose real poles and D = 1 defeat its starting estimate; the peak is 1.27.)
     """
     def inverse(omega):
         return np.abs(1.0 + case.loop_gain(1j * omega))
 
-    assert 1.0 / refined_minimum(inverse, OMEGA) < case.performance_margin
+    gridded = 1.0 / refined_minimum(inverse, OMEGA)
+    s0 = control.ss(control.feedback(1, case.loop_gain))
+    norm = hinf_norm(Realization(s0.A, s0.B, s0.C, s0.D)).value
+    assert norm == pytest.approx(gridded, rel=1e-6)
+    assert norm < case.performance_margin
 
 
 @pytest.mark.parametrize("q", [0, 1, 2])
@@ -423,7 +428,7 @@ def test_shapes_reject_bad_input():
 
 
 def test_zpk_cascade_survives_the_pairing_scipy_rejects():
-    """Regression for the core fix: a zero at 0 plus split repeated zeros (the HDD W_TD)."""
+    """Regression: a zero at 0 plus split repeated zeros (the HDD W_TD) made scipy's zpk2sos fail."""
     weight = load_case("hdd_nss_v1").inner_loop_problem(0).robustness
     zeros, poles = weight.zeros / 1e3, weight.poles / 1e3
     realization = zpk_cascade(zeros, poles, 2.0)

@@ -7,7 +7,8 @@ of (23) (min over w of E |W_TD|, > 1 means |W_TD^-1| < E) and |W_TD(0)|; and the
 verified gamma of the Butterworth filter Omega(k + q, k, q) for each q of the case.
 
 The figures are computed on a dense grid (with every plant's resonance frequency
-added); ||W_T T0||_inf is the Hamiltonian-method norm (python-control ``linfnorm``).
+added); ||W_T T0||_inf is the Hamiltonian-method norm of :func:`qconvex.norms.hinf_norm`
+(AB13DD with the core's check of its answer).
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ import numpy as np
 import scipy.optimize
 from numpy.typing import NDArray
 
+from ..norms import hinf_norm
+from ..realization import Realization
 from .base import BenchmarkCase
 
 __all__ = ["CaseSummary", "summarize", "summary_grid", "format_summaries", "main"]
@@ -112,7 +115,8 @@ def summarize(case: BenchmarkCase) -> CaseSummary:
     loop = case.loop_gain(s)
     crossover = _crossover(case, grid)
     t0 = control.feedback(case.loop_gain, 1)
-    precondition, _ = control.linfnorm(control.minreal(case.uncertainty_weight * t0, verbose=False))
+    product = control.ss(control.minreal(case.uncertainty_weight * t0, verbose=False))
+    precondition = hinf_norm(Realization(product.A, product.B, product.C, product.D)).value
     coverage = np.abs(case.uncertainty_weight(s)) / case.uncertainty_envelope(grid)
     return CaseSummary(
         name=case.name,
