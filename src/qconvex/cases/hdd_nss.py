@@ -25,7 +25,8 @@ is taken with the loop-gain change ``DeltaKp`` in {0, +10 %, -10 %} (``evperf.m`
 multiplies the plant by 1 + DeltaKp): 30 plants for v1, 54 for v2.  In words,
 v1 moves the mode frequencies by +-5..15 % (and flips the sign of the 3 and
 5 kHz modes); v2 moves them by +0.5..2.5 % or -2..-5 %, halves or doubles the
-damping of the last three modes and flips the sign of the 3 and 5 kHz modes.
+damping of the last three modes, flips the sign of the 3 and 5 kHz modes and
+raises the 4.1 kHz mode's gain by 20 %.
 
 The plants are built as modal sums (:mod:`qconvex.cases.modal`), not as products of
 coefficient polynomials (the gains reach 3.9e9 and the modes 1e5 rad/s).
@@ -37,8 +38,8 @@ resonance frequencies, and on continuous frequency where the check is a norm):
 * C: PI-lead, C = k (s + wi)/s (s/wz + 1)/(s/wp + 1), crossover wc = 1600 rad/s
   (255 Hz), lead ratio wp/wz = 4, wi = wc/8; |Pn C(j wc)| = 1 sets k.  Pn has no
   integrator (the 90 Hz spring mode), hence the PI part.  No notch filters: the
-  crossover stays an octave below the first uncertainty band (3.5 kHz), unlike the
-  benchmark's PID + notch example (1 kHz).  Phase margin 52 deg, sup |1/(1+L)| = 1.40.
+  crossover stays more than a decade below the first uncertainty band (3.5 kHz),
+  unlike the benchmark's PID + notch-filter example (about 1 kHz).  Phase margin 52 deg, sup |1/(1+L)| = 1.40.
 * W_T (v1) = 0.17 ((s/3940 + 1)/(s/19300 + 1))^4: flat 0.17 (the +-10 % gain)
   up to the band, plateau 98 above 20 krad/s.  Among k ((s/z + 1)/(s/p + 1))^r,
   r <= 4, with plateau <= 100, the one with the smallest |W_T| at 8000 rad/s after

@@ -45,8 +45,8 @@ Outer controller and weights (checked by the test suite):
 * W_T = 1.67 s (s + 3) / (s^2 + 13.72 s + 522.6) (a resonance at 22.9 rad/s with
   damping 0.3): among k s (s + z)/(s^2 + 2 zeta w s + w^2), the one least
   conservative over 5..200 rad/s with |W_T(3j)| <= 0.045 after scaling k to cover
-  the envelope with a margin of 1.2.  It tends to 1.67 > 1.2 Jl/Jeq (the
-  high-frequency error of the rigid model).  Coverage margin 1.20.
+  the envelope with a margin of 1.2.  It tends to 1.67 > 1.2 x 1.22, where
+  Jl/Jeq = 1.22 is the high-frequency error of the rigid model.  Coverage margin 1.20.
 * ||W_T T0||_inf = 0.31 < 1 (section 2.3).
 * W_TD = W_E (1 + s/200)^2 with W_E = 2.28 s^2 / (s^2 + 4.368 s + 477.0)
   (resonance at 21.84 rad/s, damping 0.1): W_E is the smallest |W_E(6j)| among
@@ -54,8 +54,9 @@ Outer controller and weights (checked by the test suite):
   min over w of E |W_TD| is 1.10, (23).  The factor (1 + s/200)^2 (improper by
   k = 2, allowed) makes Q roll off at 40 dB/decade above 200 rad/s for sensor noise
   (25): without it W_E tends to 2.28 and a free-numerator Q may stay at |Q| = 0.44
-  up to 1e4 rad/s (measured with method="socp"), legal but useless for a DOB.  It forces |Q| below 0.09 at 22 rad/s:
-  the link resonance limits the DOB bandwidth to a few rad/s.
+  up to 1e4 rad/s (measured with method="socp"), legal but useless for a DOB.
+  W_TD forces |Q| below 0.09 at 22 rad/s: the link resonance limits the DOB
+  bandwidth to a few rad/s.
 * W_SD = (w_s/s)^(q+1) with w_s = wc = 4 rad/s, W_C = 1.25 W_SD (1.25 > 1.17, (27)).
 """
 
