@@ -21,8 +21,9 @@ all four mode frequencies scaled together by {1, 0.9, 1.1}, all damping ratios b
 {1, 0.5, 2}, and the loop gain by {1, 1.1, 0.9} (the +-10 % of the NSS benchmark):
 27 plants.
 
-Outer controller and weights (checked by the test suite on a dense grid, and on
-continuous frequency where the check is a norm):
+Outer controller and weights (from log-spaced scans, rounded to three or four
+digits; the margins quoted are those of the rounded weights, checked by the test
+suite on a dense grid and between grid points):
 
 * C = lead with crossover wc = 1000 rad/s (159 Hz) and ratio 10 (zero at 316,
   pole at 3162 rad/s), |Pn C(j wc)| = 1; phase margin 56 deg,

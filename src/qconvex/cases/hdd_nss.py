@@ -31,8 +31,9 @@ raises the 4.1 kHz mode's gain by 20 %.
 The plants are built as modal sums (:mod:`qconvex.cases.modal`), not as products of
 coefficient polynomials (the gains reach 3.9e9 and the modes 1e5 rad/s).
 
-Outer controller and weights (the numbers below were chosen by the scans described,
-and the test suite checks every bound on a dense grid that contains each plant's
+Outer controller and weights (the numbers below come from the log-spaced scans
+described, rounded to three or four digits; the margins quoted are those of the
+rounded weights, and the test suite checks every bound on a dense grid that contains each plant's
 resonance frequencies, and on continuous frequency where the check is a norm):
 
 * C: PI-lead, C = k (s + wi)/s (s/wz + 1)/(s/wp + 1), crossover wc = 1600 rad/s

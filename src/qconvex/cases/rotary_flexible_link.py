@@ -37,7 +37,9 @@ scales the link inertia (payload) by {1, 0.8, 1.2} and the stiffness by
 free mode strongly (poles near 23 rad/s, damping 0.27); the antiresonance at
 3 Hz keeps the link's damping.
 
-Outer controller and weights (checked by the test suite):
+Outer controller and weights (from log-spaced scans, rounded to three or four
+digits; the margins quoted are those of the rounded weights, checked by the test
+suite):
 
 * C = kp, a proportional controller with crossover wc = 4 rad/s (below the
   14.7 rad/s pole of Pn the plant is an integrator); phase margin 75 deg,
