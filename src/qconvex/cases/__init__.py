@@ -3,7 +3,7 @@
 =======================  ===========================================================
 name                     plant
 =======================  ===========================================================
-``two_inertia_joint``    ZFA01 robot joint (ARCS6), motor side, rigid Pn, k = 2
+``two_inertia_joint``    ZFA01 robot joint (ARCS6), motor side, 9 plants, Td = 0.2 ms
 ``hdd_nss_v1``           NSS/MSS HDD benchmark v1 (Hirata & Hara), 30 plants, Td = 10 us
 ``hdd_nss_v2``           NSS/MSS HDD benchmark v2, 54 plants, Td = 10 us
 ``hdd_fpw``              Franklin-Powell-Workman HDD (MathWorks), 27 plants, Td = 10 us
