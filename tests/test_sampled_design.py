@@ -123,7 +123,8 @@ def test_json_round_trip_is_bit_exact():
     assert back.delta_filter.numerator.tolist() == result.delta_filter.numerator.tolist()
     assert back.delta_filter.denominator.tolist() == result.delta_filter.denominator.tolist()
     assert back.gamma == result.gamma and back.sampling_time == ts and back.q_filter.dt == ts
-    assert back.problem.performance_weight.dt == ts
+    assert back.problem.performance_weight.sampling_time == ts
+    assert back.problem.performance_weight.zeros.tolist() == result.problem.performance_weight.zeros.tolist()
     assert evaluate_sampled(back.problem, back.delta_filter).gamma == pytest.approx(result.gamma, rel=1e-12)
     with pytest.raises(ValueError, match="not a qconvex sampled design"):
         SampledDesign.from_dict({"format": "qconvex.design", "version": 1})

@@ -130,7 +130,7 @@ def test_norms_agree_with_ab13dd_in_discrete_time():
     # a companion form on which AB13DD was measured 1.5 % low (0.74459 vs 0.75594)
     systems = {
         "q_peak": control.ss(q_tf),
-        "robustness_norm": control.series(control.ss(q_tf), control.ss(problem.robustness_weight)),
+        "robustness_norm": control.series(control.ss(q_tf), control.ss(problem.robustness_weight.system)),
         "sensitivity_peak": control.ss(q.sensitivity_transfer_function()),
     }
     for name, system in systems.items():
@@ -165,8 +165,8 @@ def test_stacked_rows_agree_with_python_control_in_z_where_nothing_cancels():
     a, b = sampled_stacked_responses(problem, q, omega)
     z = np.exp(1j * omega * ts)
     q_tf = q.to_transfer_function()
-    np.testing.assert_allclose(b, problem.robustness_weight(z) * q_tf(z), rtol=1e-9)
-    expected = problem.performance_weight(z) * q.sensitivity_transfer_function()(z)
+    np.testing.assert_allclose(b, problem.robustness_weight.system(z) * q_tf(z), rtol=1e-9)
+    expected = problem.performance_weight.system(z) * q.sensitivity_transfer_function()(z)
     np.testing.assert_allclose(a, expected, rtol=1e-6)
 
 
@@ -231,7 +231,7 @@ def test_discrete_integral_weight_is_w_c_over_delta_to_the_q_plus_one():
 
 def test_discrete_weight_response_and_w_plane_image_agree_with_z():
     ts = HDD_TS
-    system = tustin_weight(makeweight(0.01, 2000.0, 5.0, order=2), ts) * control.tf([1.0, -0.2], [1.0, -0.6], ts)
+    system = tustin_weight(makeweight(0.01, 2000.0, 5.0, order=2), ts).system * control.tf([1.0, -0.2], [1.0, -0.6], ts)
     weight = validate_sampled_weight(system, "W", ts, allow_integrators=False)
     omega = np.logspace(0, math.log10(math.pi / ts) - 1e-9, 30)
     expected = system(np.exp(1j * omega * ts))
@@ -244,15 +244,50 @@ def test_discrete_weight_response_and_w_plane_image_agree_with_z():
 def test_tustin_weight_is_the_continuous_weight_at_warped_frequencies():
     ts = 1e-3
     continuous = makeweight(0.05, 500.0, 10.0, order=2) * control.tf([1.0], [1.0, 0.0])
-    discrete = tustin_weight(continuous, ts)
+    weight = tustin_weight(continuous, ts)
     omega = np.array([1.0, 100.0, 1000.0, 3000.0])
     nu = to_w_plane_frequency(omega, ts)
-    np.testing.assert_allclose(discrete(np.exp(1j * omega * ts)), continuous(1j * nu), rtol=1e-10)
-    weight = validate_sampled_weight(discrete, "W_C", ts, allow_integrators=True)
+    np.testing.assert_allclose(weight.response(omega), continuous(1j * nu), rtol=1e-12)
+    np.testing.assert_allclose(weight.system(np.exp(1j * omega * ts)), continuous(1j * nu), rtol=1e-10)
     assert weight.integrators == 1 and weight.nyquist_zeros == 1   # relative degree 1
-    assert abs(weight.response(np.array([math.pi / ts]))[0]) < 1e-12
+    assert abs(weight.response(np.array([math.pi / ts]))[0]) < 1e-15   # cos(pi/2) in floating point
+    # the z-domain system converts back to the same delta weight
+    again = validate_sampled_weight(weight.system, "W_C", ts, allow_integrators=True)
+    assert again.integrators == 1 and again.nyquist_zeros == 1
+    np.testing.assert_allclose(again.response(omega), weight.response(omega), rtol=1e-9)
     warped = tustin_weight(continuous, ts, prewarp_frequency=1000.0)
-    assert warped(np.exp(1j * 1000.0 * ts)) == pytest.approx(continuous(1000j), rel=1e-10)
+    assert warped.response([1000.0])[0] == pytest.approx(continuous(1000j), rel=1e-12)
+
+
+def test_tustin_weight_stays_accurate_for_fast_sampling():
+    # w Ts = 1e-6 at the corner: the z-coefficients of the Tustin weight are useless
+    # here, its delta form is exact
+    ts = 1e-9
+    continuous = makeweight(0.01, 1000.0, 5.0, order=4)
+    weight = tustin_weight(continuous, ts)
+    omega = np.array([10.0, 300.0, 1000.0, 3e4])
+    np.testing.assert_allclose(weight.response(omega), continuous(1j * to_w_plane_frequency(omega, ts)),
+                               rtol=1e-11)
+
+
+def test_delta_weights_multiply_exactly():
+    ts = 1e-3
+    a = tustin_weight(makeweight(0.1, 100.0, 3.0), ts)
+    b = discrete_integral_weight(0, 5.0, ts)
+    product = 2.0 * (a * b)
+    omega = np.array([1.0, 50.0, 2000.0])
+    expected = 2.0 * a.response(omega) * validate_sampled_weight(b, "b", ts, allow_integrators=True).response(omega)
+    np.testing.assert_allclose(product.response(omega), expected, rtol=1e-12)
+    assert product.integrators == 1
+    differentiator = validate_sampled_weight(control.tf([1.0, -1.0], [1.0, -0.5], ts), "d", ts,
+                                             allow_integrators=False)
+    assert (product * differentiator).integrators == 0
+    with pytest.raises(InvalidWeightError, match="cannot multiply"):
+        a * tustin_weight(makeweight(0.1, 100.0, 3.0), 2e-3)
+    with pytest.raises(InvalidWeightError, match="dt = 0.002"):
+        a * control.tf([1.0], [1.0, -0.5], 2e-3)
+    with pytest.raises(InvalidWeightError, match="finite nonzero"):
+        a * 0.0
 
 
 def test_differentiator_zeros_cancel_integrators():
@@ -282,6 +317,8 @@ def test_invalid_discrete_weights_are_rejected(system, message):
 def test_tustin_weight_errors():
     with pytest.raises(InvalidWeightError, match="proper"):
         tustin_weight(control.tf([1.0, 1.0], [1.0]), 1e-3)
+    with pytest.raises(InvalidWeightError, match="stable proper weight"):
+        tustin_weight(control.tf([1.0], [1.0, -1.0]), 1e-3)
     with pytest.raises(InvalidWeightError, match="continuous-time"):
         tustin_weight(control.tf([1.0], [1.0, 0.5], 1e-3), 1e-3)
     with pytest.raises(ValueError, match="prewarp_frequency"):

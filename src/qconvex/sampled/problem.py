@@ -71,10 +71,11 @@ class SampledProblem:
 
     Parameters
     ----------
-    performance_weight : control.TransferFunction, control.StateSpace or control.FrequencyResponseData
+    performance_weight : DeltaWeight, control.TransferFunction, control.StateSpace or control.FrequencyResponseData
         W_C: discrete (``dt = Ts``; exact integrators at z = 1 allowed, e.g.
-        :func:`~qconvex.sampled.discrete_integral_weight`), continuous (evaluated at
-        s = j w on the grid; integrators at s = 0 allowed), or frequency data.
+        :func:`~qconvex.sampled.discrete_integral_weight`, or a DeltaWeight from
+        :func:`~qconvex.sampled.tustin_weight`), continuous (evaluated at s = j w on
+        the grid; integrators at s = 0 allowed), or frequency data.
     robustness_weight : same types
         W_TD: stable; discrete, continuous (may be improper: only its values on the
         grid are used), or frequency data.
@@ -138,7 +139,7 @@ class SampledProblem:
         """The grid of a grid-only problem (None for two discrete rational weights)."""
         ts = self.sampling_time
         systems = (self.performance_weight, self.robustness_weight)
-        if all(kind == "discrete" for kind in kinds):
+        if all(kind in ("discrete", "delta") for kind in kinds):
             if self.grid is not None:
                 raise InvalidGridError(
                     "both weights are discrete rational, so the problem is defined on the whole "

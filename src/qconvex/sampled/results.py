@@ -35,6 +35,7 @@ from .delta import DeltaFilter
 from .evaluation import SampledEvaluation
 from .frequency import validate_sampled_grid
 from .problem import SampledProblem
+from .weights import DeltaWeight
 
 __all__ = ["SampledDesign", "sampled_design_to_dict", "sampled_design_from_dict", "FORMAT"]
 
@@ -147,6 +148,11 @@ class SampledDesign(Design):
 
 
 def _weight_to_dict(system: Any) -> dict:
+    if isinstance(system, DeltaWeight):
+        return {"type": "delta_weight", "zeros": to_jsonable(system.zeros), "poles": to_jsonable(system.poles),
+                "gain": to_jsonable(system.gain), "integrators": system.integrators,
+                "nyquist_zeros": system.nyquist_zeros, "sampling_time": to_jsonable(system.sampling_time),
+                "system": _weight_to_dict(system.system)}
     data = weight_to_dict(system)
     if not isinstance(system, control.FrequencyResponseData) and system.isdtime(strict=True):
         data["dt"] = float(system.dt)
@@ -154,6 +160,11 @@ def _weight_to_dict(system: Any) -> dict:
 
 
 def _weight_from_dict(data: dict) -> Any:
+    if data["type"] == "delta_weight":
+        values = _from_jsonable({k: v for k, v in data.items() if k != "system"})
+        return DeltaWeight(np.array(values["zeros"], dtype=complex), np.array(values["poles"], dtype=complex),
+                           float(values["gain"]), int(values["integrators"]), int(values["nyquist_zeros"]),
+                           float(values["sampling_time"]), _weight_from_dict(data["system"]))
     weight = weight_from_dict({k: v for k, v in data.items() if k != "dt"})
     if "dt" in data:
         transfer = control.tf(weight)

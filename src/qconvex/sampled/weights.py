@@ -24,6 +24,7 @@ which is what the rows of (29) need: W_C (1 - Q) = [W_C delta^(q+1)] (N - M) /
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Union
@@ -147,6 +148,48 @@ class DeltaWeight:
                 value = value * delta**power
         return value
 
+    def __mul__(self, other: object) -> "DeltaWeight":
+        """The product with a number, a DeltaWeight or a discrete system with dt = Ts.
+
+        Parameters
+        ----------
+        other : float, DeltaWeight, control.TransferFunction or control.StateSpace
+            The other factor (a python-control system is converted exactly to delta).
+
+        Notes
+        -----
+        Zeros and poles are concatenated (no rounding of coefficients); exact zeros at
+        delta = 0 cancel integrators.
+
+        Raises
+        ------
+        InvalidWeightError
+            If the other factor is not a weight of this sampling time.
+        """
+        if isinstance(other, (int, float, np.integer, np.floating)) and not isinstance(other, bool):
+            if not (np.isfinite(other) and other != 0):
+                raise InvalidWeightError(f"a weight can be scaled by a finite nonzero number, got {other!r}")
+            return dataclasses.replace(self, gain=self.gain * float(other), system=self.system * float(other))
+        if not isinstance(other, DeltaWeight):
+            if _kind(other, "factor", self.sampling_time) != "discrete":
+                raise InvalidWeightError(
+                    f"a DeltaWeight multiplies numbers, DeltaWeights and discrete systems with dt = "
+                    f"{self.sampling_time!r}, got {other!r}")
+            other = _discrete_weight(other, "factor", self.sampling_time, allow_integrators=True)
+        elif other.sampling_time != self.sampling_time:
+            raise InvalidWeightError(
+                f"cannot multiply weights with dt = {self.sampling_time!r} and dt = {other.sampling_time!r}")
+        zeros = list(np.concatenate([self.zeros, other.zeros]))
+        integrators = self.integrators + other.integrators
+        while integrators and any(z == 0 for z in zeros):
+            zeros.remove(next(z for z in zeros if z == 0))
+            integrators -= 1
+        return DeltaWeight(np.array(zeros, dtype=complex), np.concatenate([self.poles, other.poles]),
+                           self.gain * other.gain, integrators, self.nyquist_zeros + other.nyquist_zeros,
+                           self.sampling_time, self.system * other.system)
+
+    __rmul__ = __mul__
+
     def w_plane(self) -> RationalWeight:
         """The bilinear image W~(w), w = (2 / Ts)(z - 1)/(z + 1), as a continuous weight.
 
@@ -252,7 +295,14 @@ SampledWeight = Union[DeltaWeight, CircleDataWeight]
 
 
 def _kind(system: object, role: str, sampling_time: float) -> str:
-    """'discrete', 'continuous' or 'data', after the checks common to all kinds."""
+    """'delta', 'discrete', 'continuous' or 'data', after the checks common to all kinds."""
+    if isinstance(system, DeltaWeight):
+        if system.sampling_time != sampling_time:
+            raise InvalidWeightError(
+                f"{role} has dt = {system.sampling_time!r} but the problem's sampling time is "
+                f"Ts = {sampling_time!r} s; build it at the problem's sampling time"
+            )
+        return "delta"
     if not isinstance(system, (control.TransferFunction, control.StateSpace,
                                control.FrequencyResponseData)):
         raise InvalidWeightError(
@@ -288,8 +338,9 @@ def validate_sampled_weight(
 
     Parameters
     ----------
-    system : control.TransferFunction, control.StateSpace or control.FrequencyResponseData
-        Discrete time with ``dt = Ts`` (rational, certified), continuous time
+    system : DeltaWeight, control.TransferFunction, control.StateSpace or control.FrequencyResponseData
+        A DeltaWeight (e.g. from :func:`tustin_weight`; used as it is), discrete time
+        with ``dt = Ts`` (rational, certified), continuous time
         (evaluated at s = j w on ``grid``: grid only), or frequency data (its own
         frequencies, below Nyquist: grid only).
     role : str
@@ -318,6 +369,13 @@ def validate_sampled_weight(
     """
     ts = check_sampling_time(sampling_time)
     kind = _kind(system, role, ts)
+    if kind == "delta":
+        if system.integrators and not allow_integrators:
+            raise InvalidWeightError(
+                f"{role} has {system.integrators} pole(s) at z = 1: it must be stable; use a "
+                "pole inside the unit circle"
+            )
+        return system
     if kind == "data":
         frequencies = np.asarray(system.omega, dtype=float)
         values = np.asarray(system.frdata, dtype=complex).reshape(-1)
@@ -503,13 +561,13 @@ def tustin_weight(
     weight: object,
     sampling_time: float,
     prewarp_frequency: float | None = None,
-) -> control.TransferFunction:
+) -> DeltaWeight:
     """A continuous weight discretised by the bilinear (Tustin) map, for certified designs.
 
     Parameters
     ----------
     weight : control.TransferFunction or control.StateSpace
-        W(s), continuous time, proper; integrators allowed (they map to z = 1).
+        W(s), continuous time, stable, proper; integrators allowed (they map to z = 1).
     sampling_time : float
         Ts in seconds.
     prewarp_frequency : float, optional
@@ -517,43 +575,49 @@ def tustin_weight(
 
     Returns
     -------
-    control.TransferFunction
-        W_d(z) = W(c (z - 1)/(z + 1)), c = 2 / Ts or w_p / tan(w_p Ts / 2), ``dt = Ts``.
+    DeltaWeight
+        W_d(z) = W(c (z - 1)/(z + 1)), c = 2 / Ts or w_p / tan(w_p Ts / 2), built
+        directly in delta from the poles and zeros of W (its ``system`` is the same
+        weight as a python-control TransferFunction with ``dt = Ts``, for display).
+        Pass it to :class:`~qconvex.sampled.SampledProblem` as it is: the
+        z-coefficients of ``system`` crowd near z = 1 for fast sampling, and
+        converting them back to delta loses the digits this form keeps.
 
     Raises
     ------
     InvalidWeightError
-        If the weight is not continuous time, or improper (its image would have poles
-        at z = -1, on the unit circle).
+        If the weight is not continuous time, unstable or improper (an improper W(s)
+        would have poles at z = -1, on the unit circle).
     ValueError
         For an invalid Ts or pre-warp frequency.
 
     Notes
     -----
-    Without pre-warping, the w-plane image of W_d is W itself:
-    W_d(e^(j w Ts)) = W(j nu) with nu = (2 / Ts) tan(w Ts / 2) >= w, so W_d follows W
-    closely below about a tenth of the Nyquist frequency and compresses W's whole
-    response above it into (w, pi/Ts).
+    With beta = c Ts / 2 and alpha = Ts / 2, s = beta delta / (1 + alpha delta) and
+    1 + alpha delta = (z + 1) / 2, so each factor maps exactly:
+
+        s - r = (beta - alpha r)(delta - r / (beta - alpha r)) / (1 + alpha delta),
+        s^-1 = (z + 1) / (2 beta delta):
+
+    a pole or zero r goes to the delta-root r / (beta - alpha r), integrators stay at
+    delta = 0, and the relative degree e of W(s) becomes e zeros at z = -1.  Without
+    pre-warping, the w-plane image of W_d is W itself: W_d(e^(j w Ts)) = W(j nu) with
+    nu = (2 / Ts) tan(w Ts / 2) >= w, so W_d follows W closely below about a tenth of
+    the Nyquist frequency and compresses W's response above it into (w, pi/Ts).
 
     Examples
     --------
     >>> import control
     >>> W = tustin_weight(control.tf([1.0], [1.0, 0.0]), 0.1)   # 1/s -> (Ts/2)(z+1)/(z-1)
-    >>> W.num[0][0].tolist(), W.den[0][0].tolist()
+    >>> W.integrators, W.nyquist_zeros, W.gain      # 0.5 (z + 1) / delta
+    (1, 1, 0.5)
+    >>> W.system.num[0][0].tolist(), W.system.den[0][0].tolist()
     ([0.05, 0.05], [1.0, -1.0])
     """
     ts = check_sampling_time(sampling_time)
     if not isinstance(weight, (control.TransferFunction, control.StateSpace)) or not weight.isctime():
         raise InvalidWeightError(
             f"tustin_weight needs a continuous-time TransferFunction or StateSpace, got {weight!r}"
-        )
-    transfer = control.tf(weight)
-    num = polynomial.from_descending(transfer.num[0][0])
-    den = polynomial.from_descending(transfer.den[0][0])
-    if num.size > den.size:
-        raise InvalidWeightError(
-            "tustin_weight needs a proper weight: an improper W(s) has poles at z = -1 after "
-            "the bilinear map; add poles above the band first"
         )
     nyquist = nyquist_frequency(ts)
     if prewarp_frequency is None:
@@ -564,10 +628,21 @@ def tustin_weight(
                 f"prewarp_frequency must lie in (0, pi/Ts) = (0, {nyquist:.6g}) rad/s, got {prewarp_frequency!r}"
             )
         c = prewarp_frequency / math.tan(prewarp_frequency * ts / 2.0)
-    zeros = np.roots(num[::-1])
-    poles = np.roots(den[::-1])
-    gain = float(num[-1] / den[-1])
-    zd, pd, kd = scipy.signal.bilinear_zpk(zeros, poles, gain, fs=c / 2.0)
-    numerator = np.real(np.poly(zd)) * kd
-    denominator = np.real(np.poly(pd))
-    return control.tf(numerator, denominator, ts)
+    try:
+        continuous = validate_weight(weight, "weight", allow_integrators=True, allow_improper=False)
+    except InvalidWeightError as error:
+        raise InvalidWeightError(
+            f"tustin_weight needs a stable proper weight (an improper W(s) has poles at z = -1 "
+            f"after the bilinear map): {error}"
+        ) from error
+    alpha, beta = 0.5 * ts, 0.5 * c * ts
+    zeros, poles = continuous.zeros, continuous.poles
+    r = continuous.integrators
+    extra = poles.size + r - zeros.size
+    gain = continuous.gain * np.prod(beta - alpha * zeros) / np.prod(beta - alpha * poles)
+    gain = float(np.real(gain)) * beta ** (-r) * 2.0 ** (-extra)
+    zd, pd, kd = scipy.signal.bilinear_zpk(zeros, np.concatenate([poles, np.zeros(r)]),
+                                           continuous.gain, fs=c / 2.0)
+    system = control.tf(np.real(np.poly(zd)) * kd, np.real(np.poly(pd)), ts)
+    return DeltaWeight(zeros / (beta - alpha * zeros), poles / (beta - alpha * poles), gain, r, extra,
+                       ts, system)
