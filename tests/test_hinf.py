@@ -72,8 +72,11 @@ def test_verified_gamma_approaches_the_riccati_claim(joint_designs, q):
     assert result.gamma <= upper
     assert claimed <= upper
     assert result.gamma >= (1.0 - 1e-3) * claimed
-    # the control-effort row (eps) costs little: claim within 0.2 % of the bound
-    assert claimed >= (1.0 - 2e-3) * upper
+    # W_TD is improper by k: no control-effort row, so the synthesis problem is the
+    # relaxed one; the claim is below the certified bound only by the bisection and
+    # the uncertain verdicts next to the optimum (measured: 1.1e-6 relative for q = 2)
+    assert result.details.control_effort == 0.0
+    assert claimed >= (1.0 - 1e-5) * upper
 
 
 def test_internal_model_change_is_reported(joint_designs):
@@ -163,6 +166,36 @@ def test_relative_degrees_on_a_simple_problem(k):
     assert result.gamma <= result.bracket.upper
 
 
+def _improper_by_k_problem(q: int) -> InnerLoopProblem:
+    """W_TD = makeweight(0.01, 15, 5) (1 + s/2000)^2, improper by k = 2 (as the joint's).
+
+    W_TD P~ is biproper, so there is no control-effort row, and (A, B2, C1, D12) has
+    near-invariant zeros at the zeros -2000 of W_TD, where the W_C row is tiny: X >= 0
+    has a near-kernel (eigenvalues ~1e-17 ||X||) at every gamma.
+    """
+    return InnerLoopProblem(integral_weight(q, 1.0), makeweight(0.01, 15.0, 5.0) * (1 + S / 2000) ** 2)
+
+
+@pytest.mark.parametrize("q", [1, 2])
+def test_w_td_improper_by_k_with_internal_model(q):
+    """Regression: the Riccati test took the near-kernel of X for the optimum and
+    rejected every gamma (InfeasibleError).  The claim must agree with a second
+    synthesis whose tiny effort row lifts the near-kernel."""
+    problem, structure = _improper_by_k_problem(q), Structure(2 + q, 2, q)
+    result = design(problem, structure, method="hinf")
+    details = result.details
+    assert details.control_effort == 0.0 and not details.central_controller
+    assert details.pseudo_plant_relative_degree == 2
+    coefficients = result.coefficients
+    assert coefficients.relative_degree == 2
+    assert np.array_equal(coefficients.numerator[:q + 1], coefficients.denominator[:q + 1])
+    assert (1.0 - 2e-3) * result.claimed_gamma <= result.gamma <= result.bracket.upper
+    with_effort = design(problem, structure, method="hinf", control_effort=1e-5)
+    assert with_effort.details.control_effort == 1e-5
+    assert with_effort.claimed_gamma == pytest.approx(result.claimed_gamma, rel=1e-5)
+    assert with_effort.gamma == pytest.approx(result.gamma, rel=1e-4)
+
+
 def test_pseudo_plant_pole_does_not_change_the_optimum():
     """Q ranges over P~ RH-infinity whatever p: the optimum moves only through eps."""
     problem = _simple_problem(1)
@@ -193,7 +226,8 @@ def test_reduced_order_filter_keeps_k_and_q_and_beats_the_classical_filter(joint
     assert np.array_equal(coefficients.numerator[:2], coefficients.denominator[:2])
     assert reduced.gamma == pytest.approx(evaluate(problem, reduced.q_filter).gamma, rel=1e-9)
     assert classical.gamma <= reduced.gamma <= reduced.details.full_order_gamma
-    assert reduced.details.full_order == 5 and reduced.details.returned_order == 4
+    assert reduced.details.full_order == reduced.details.generalized_plant_order > 4
+    assert reduced.details.returned_order == 4
 
 
 def test_reduce_order_at_the_full_order_returns_the_full_filter(joint_designs, joint):
@@ -203,9 +237,10 @@ def test_reduce_order_at_the_full_order_returns_the_full_filter(joint_designs, j
     assert same.gamma == full.gamma
 
 
-def test_reduce_order_above_the_full_order_is_rejected(joint):
+def test_reduce_order_above_the_full_order_is_rejected(joint, joint_designs):
+    above = joint_designs[0].coefficients.order + 1
     with pytest.raises(InvalidStructureError, match="nothing to reduce"):
-        design(joint.inner_loop_problem(0), Structure(6, 2, 0), method="hinf", reduce_order=True)
+        design(joint.inner_loop_problem(0), Structure(above, 2, 0), method="hinf", reduce_order=True)
 
 
 def test_regularised_filter_on_a_regularised_weight():
@@ -274,6 +309,14 @@ def test_infeasible_robustness_bound_is_reported():
     problem = InnerLoopProblem(integral_weight(0, 7.0), 1.5 * (S + 3) / (S + 1))
     with pytest.raises(InfeasibleError, match=r"\|W_TD\(0\)\|"):
         design(problem, Structure(1, 1, 0), method="hinf")
+
+
+def test_rejected_bracket_reports_the_lowest_gamma_tried():
+    """From (1e6, 1e8) two steps of 10 reach 1e4, still above the optimum (about 17)."""
+    with pytest.raises(InfeasibleError, match=r"rejected every gamma down to 1e\+04") as caught:
+        design(_simple_problem(0), Structure(1, 1, 0), method="hinf", max_bracket_steps=2,
+               gamma_bracket=(1e6, 1e8))
+    assert caught.value.status is Status.INFEASIBLE
 
 
 def test_frequency_data_weights_are_rejected():

@@ -12,6 +12,7 @@ import math
 import control
 import numpy as np
 import pytest
+import scipy.linalg
 
 from qconvex import InnerLoopProblem, InvalidStructureError, Structure, integral_weight, makeweight
 from qconvex.hinf.generalized_plant import build_generalized_plant
@@ -19,7 +20,8 @@ from qconvex.hinf.internal_model import (CandidateError, FilterRoots, filter_roo
                                          regularised_filter)
 from qconvex.hinf.pseudo_plant import (default_pseudo_plant, inverse_magnitude,
                                        pseudo_plant_relative_degree, validate_pseudo_plant)
-from qconvex.hinf.riccati import riccati_test
+from qconvex.hinf.riccati import RICCATI_NOISE, DescriptorFilter, riccati_test
+from qconvex.hinf.synthesis import setup_synthesis
 
 S = control.tf("s")
 LAMBDA = 1e-3
@@ -94,6 +96,49 @@ def test_verdict_is_monotone_and_the_margin_vanishes_at_the_boundary(setting):
     assert not above.feasible and above.certain
     far = riccati_test(plant.matrices(boundary * 10))
     assert not far.feasible and far.certain
+
+
+@pytest.mark.parametrize("q", [1, 2])
+def test_near_kernel_of_x_is_not_taken_for_the_boundary(q):
+    """W_TD improper by k = 2, no effort row: X >= 0 is nearly singular at every gamma.
+
+    SciPy's ``solve_continuous_are`` finds lambda_min(X) below 1e-12 ||X|| too, so
+    the margin of U1'U2 is inside the noise band far from the optimum.  The
+    verdict must still be "feasible", and the filter must meet the level-1 bound
+    on a dense grid (no eps term: the plant has no effort row).
+    """
+    wc, wtd = integral_weight(q, 1.0), makeweight(0.01, 15.0, 5.0) * (1 + S / 2000) ** 2
+    problem = InnerLoopProblem(wc, wtd)
+    setup = setup_synthesis(problem, Structure(2 + q, 2, q))
+    plant = setup.plant
+    assert plant.control_effort == 0.0 and plant.pseudo_plant.relative_degree == 2
+    boundary = _boundary(plant, setup.central)
+    assert boundary > 10.0  # a classical filter of this structure already verifies above 20
+    gamma = 0.5 * boundary
+    m = plant.matrices(gamma)
+    b, d = np.hstack([m.b1, m.b2]), np.hstack([m.d11, m.d12])
+    x = scipy.linalg.solve_continuous_are(m.a, b, m.c1.T @ m.c1, d.T @ d - np.diag([1.0, 0.0]),
+                                          s=m.c1.T @ d)
+    eigenvalues = np.linalg.eigvalsh(0.5 * (x + x.T))
+    assert abs(eigenvalues[0]) < 1e-12 * eigenvalues[-1]
+    test = riccati_test(m, setup.central)
+    assert abs(test.margin) < RICCATI_NOISE
+    assert test.feasible and test.certain
+    # from 0.1 rad/s up: below, 1 - Q hinges on the cluster of q + 1 zeros near -lambda,
+    # which double precision resolves only to ~eps^(1/(q+1)) (the exact check of the final
+    # filter, with (10), is evaluate's, in test_hinf.py)
+    omega = np.logspace(-1, 7, 3000)
+    f = test.filter
+    response = f.response(omega)
+    # 1 - Q = 1 / (1 + c (s'E - A - bc)^-1 b): no cancellation where 1 - Q ~ (s/lambda)^(q+1)
+    loop = DescriptorFilter(f.e, f.a + f.b @ f.c, f.b, f.c, f.d, f.frequency_scale)
+    sensitivity = 1.0 / (1.0 + loop.response(omega))
+    s = 1j * omega
+    regularised = (1.0 / (s + plant.regularisation)) ** (q + 1)
+    stacked = np.abs(gamma * regularised * sensitivity) ** 2 + np.abs(wtd(s) * response) ** 2
+    assert 0.5 < stacked.max() < 1.0
+    above = riccati_test(plant.matrices(boundary * (1 + 1e-3)), setup.central)
+    assert not above.feasible and above.certain
 
 
 def test_noncentral_controller_adds_exactly_one_relative_degree(setting):

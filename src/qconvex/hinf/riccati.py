@@ -23,6 +23,23 @@ X explicitly loses all accuracy.  Here X is never formed:
   relative to its norm, is the test's ``margin``: it is continuous in gamma and
   crosses zero linearly at the optimum (measured), so the verdict is reliable down
   to a margin of :data:`RICCATI_NOISE`.
+* A margin inside the noise band has two causes, told apart by cond(U1).  Near the
+  optimum U1 is nearly singular (X blows up; cond(U1) grows like the inverse
+  distance to the optimum) and the verdict is left open ("at the boundary").  But
+  X >= 0 may also have a *near-kernel*: a state whose cost-to-go is zero to working
+  precision, with U1 well conditioned.  This happens when (A, B2, C1, D12) has
+  near-invariant zeros, e.g. when W_TD P~ is biproper (no control-effort row) and
+  the W_C row is tiny at the zeros of W_TD: measured on the two-inertia joint (W_TD
+  improper by k = 2, zeros at -1500 and -2000 rad/s, so P~ has relative degree k and
+  no effort row), X has eigenvalues 1e-11, 1e-14 and 1e-17 times ||X|| at every
+  gamma up to the optimum (SciPy's ``solve_continuous_are`` agrees), margins of
+  +-1e-16 with cond(U1) below 300 for q = 1 and 2, and every gamma was declared
+  "at the boundary".  Since X(gamma) is nondecreasing in gamma and X(0) >= 0, the
+  stabilising X can stop being positive semidefinite only by blowing up (U1
+  singular) - past the optimum its smallest eigenvalue is of the order of -||X||
+  (measured: -0.2 to -1) - so where cond(U1) <= :data:`TRUSTED_CONDITION` the
+  test forms X = U2 U1^-1 (relative accuracy about cond(U1) x unit roundoff) and
+  accepts when lambda_min(X) >= -RICCATI_NOISE cond(U1) ||X||.
 * with [w*; u*] = F x, F = G U1^-1, G = -R^-1 (B'U2 + S'U1), completing the square
   gives d/dt(x'Xx) + |z|^2 - |w|^2 = nabla |w - w*|^2 + R22 |u - u* + (R21/R22)(w - w*)|^2,
   so every controller u = u* + (phi - R21/R22)(w - w*) with phi^2 < -nabla / R22
@@ -49,11 +66,15 @@ from numpy.typing import ArrayLike, NDArray
 from .generalized_plant import PlantMatrices
 
 __all__ = ["DescriptorFilter", "RiccatiTest", "riccati_test", "RICCATI_NOISE",
-           "NONCENTRAL_FRACTION"]
+           "TRUSTED_CONDITION", "NONCENTRAL_FRACTION"]
 
 #: Margins (relative smallest eigenvalue of U1'U2) below this are numerical noise:
 #: a thousand times the unit roundoff (measured noise at the optimum: 1e-16..1e-14).
 RICCATI_NOISE = 1e3 * np.finfo(float).eps
+#: Largest cond(U1) at which X = U2 U1^-1 is formed to settle a margin inside the
+#: noise band: X is then accurate to about sqrt(unit roundoff) relative, far below
+#: the O(1) relative negative eigenvalue X has past the optimum.
+TRUSTED_CONDITION = 1.0 / math.sqrt(np.finfo(float).eps)
 #: phi / sqrt(-nabla / R22) of the non-central controller (any value in (0, 1) meets
 #: the bound at the same gamma; one half keeps away from both ends).
 NONCENTRAL_FRACTION = 0.5
@@ -111,7 +132,9 @@ class RiccatiTest:
         "feasible", "feedthrough condition", "imaginary-axis eigenvalues",
         "X not positive semidefinite", "at the boundary" or "QZ reordering failed".
     margin : float
-        lambda_min(U1'U2) / ||U1'U2|| (nan when the pencil test failed first).
+        lambda_min(U1'U2) / ||U1'U2|| (nan when the pencil test failed first).  A
+        feasible verdict can have a margin inside the noise band when X has a
+        near-kernel (see the module notes).
     filter : DescriptorFilter or None
         The closed-loop Q when feasible.
     """
@@ -159,6 +182,21 @@ def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int, balance: bool):
     u1 = z[:n, :n] * undo[:n, None]
     u2 = z[n:2 * n, :n] * undo[n:2 * n, None]
     return u1, u2, stable
+
+
+def _semidefinite_with_near_kernel(u1: NDArray, u2: NDArray) -> bool:
+    """Whether X = U2 U1^-1 is accurately formed and positive semidefinite to its accuracy.
+
+    Called only when the margin is inside the noise band: True means that band comes
+    from a near-kernel of X >= 0, not from the optimum (see the module notes).
+    """
+    condition = float(np.linalg.cond(u1))
+    if not condition <= TRUSTED_CONDITION:
+        return False
+    x = np.linalg.solve(u1.T, u2.T).T
+    eigenvalues = np.linalg.eigvalsh(0.5 * (x + x.T))
+    size = float(np.max(np.abs(eigenvalues)))
+    return bool(size > 0.0 and eigenvalues[0] >= -RICCATI_NOISE * condition * size)
 
 
 def riccati_test(plant: PlantMatrices, central: bool = True, balance: bool = True) -> RiccatiTest:
@@ -210,7 +248,7 @@ def riccati_test(plant: PlantMatrices, central: bool = True, balance: bool = Tru
     margin = float(np.linalg.eigvalsh(product)[0] / size) if size > 0 else 0.0
     if margin <= -RICCATI_NOISE:
         return _failure(plant.gamma, "X not positive semidefinite", True, margin)
-    if margin < RICCATI_NOISE:
+    if margin < RICCATI_NOISE and not _semidefinite_with_near_kernel(u1, u2):
         return _failure(plant.gamma, "at the boundary", False, margin)
     g = -np.linalg.solve(r, b.T @ u2 + s.T @ u1)
     g_w, g_u = g[0:1], g[1:2]

@@ -467,19 +467,19 @@ def riccati_boundary(
             tester(known_feasible)
         for gamma in first:
             tester(gamma)
-        steps = 0
-        while tester.lower is None and steps < settings.max_bracket_steps:
-            tester(min(first) / factor ** (steps + 1))
-            steps += 1
-        steps = 0
+        down_steps = 0
+        while tester.lower is None and down_steps < settings.max_bracket_steps:
+            down_steps += 1
+            tester(min(first) / factor**down_steps)
+        up_steps = 0
         while tester.lower is not None and tester.rejected is None \
-                and steps < settings.max_bracket_steps:
+                and up_steps < settings.max_bracket_steps:
             tester(tester.lower * factor)
-            steps += 1
+            up_steps += 1
         if tester.lower is None:
             return BoundarySearch(None, tester.upper, tester.rejected, tester.tests, Status.INFEASIBLE,
                                   f"the Riccati test rejected every gamma down to "
-                                  f"{min(first) / factor ** steps:.3g}")
+                                  f"{min(first) / factor**down_steps:.3g}")
         if tester.rejected is None:
             return BoundarySearch(tester.lower, None, None, tester.tests, Status.ITERATION_LIMIT,
                                   f"no rejected gamma up to {tester.lower:.3g} after "
