@@ -175,18 +175,21 @@ def section_c():
     structure = Structure(4, 2, 2)
     default = qconvex.design(problem, structure, method="hinf")
     rows = []
-    for eps in (1e-2, 1e-3, default.details.control_effort, 1e-5, 1e-6, 1e-7):
+    for eps in sorted({1e-2, 1e-3, 1e-4, default.details.control_effort, 1e-5, 1e-6, 1e-7},
+                      reverse=True):
         d = qconvex.design(problem, structure, method="hinf", control_effort=eps)
+        upper = "-" if d.bracket.upper is None else f"{d.bracket.upper:.7g}"
         rows.append((f"{eps:.2e}" + (" (default)" if eps == default.details.control_effort else ""),
-                     f"{d.claimed_gamma:.7g}", f"{d.gamma:.7g}", f"{d.bracket.upper:.7g}",
+                     f"{d.claimed_gamma:.7g}", f"{d.gamma:.7g}", upper,
                      f"{d.details.fastest_pole:.2g}"))
-    print("eps of the control-effort row, q = 2 (certified upper: no eps, relaxed P~):\n")
+    print("eps of the control-effort row, q = 2 (certified upper: no eps, relaxed P~; the\n"
+          "joint's W_TD is improper by k, so W_TD P~ is biproper and the default is eps = 0):\n")
     table(("eps", "gamma claimed", "gamma verified", "certified upper", "fastest pole [rad/s]"), rows)
     rows = []
     for p in (0.5, 5.0, 50.0, 500.0, 5000.0):
         d = qconvex.design(problem, structure, method="hinf", pseudo_plant_pole=p)
         rows.append((p, f"{d.claimed_gamma:.7g}", f"{d.gamma:.7g}", f"{d.details.control_effort:.2e}"))
-    print("pole p of P~ = 1/(s/p + 1), q = 2 (eps follows p through |P~^-1|):\n")
+    print("pole p of P~ = 1/(s/p + 1)^kp, q = 2 (eps, when needed, follows p through |P~^-1|):\n")
     table(("p [rad/s]", "gamma claimed", "gamma verified", "eps"), rows)
     # Balancing: TB01ID on the plant and the symplectic balancing of the pencil, on/off.
     from qconvex.hinf import generalized_plant as gp
@@ -210,11 +213,11 @@ def section_c():
                 low, high = 1e-3, 1e7
                 for _ in range(70):
                     middle = math.sqrt(low * high)
-                    ok = riccati_test(build(middle), balance=pencil).feasible
+                    ok = riccati_test(build(middle), setup.central, balance=pencil).feasible
                     low, high = (middle, high) if ok else (low, middle)
-                rejections = sum(not riccati_test(build(low * f), balance=pencil).feasible
+                rejections = sum(not riccati_test(build(low * f), setup.central, balance=pencil).feasible
                                  for f in np.linspace(0.5, 0.999, 20))
-                test = riccati_test(build(low * (1 - 1e-4)), balance=pencil)
+                test = riccati_test(build(low * (1 - 1e-4)), setup.central, balance=pencil)
                 try:
                     roots = filter_roots(test.filter, 2)
                     verified = f"{evaluate(problem, integrator_filter(roots, q)[0]).gamma:.7g}"
@@ -241,10 +244,11 @@ def section_c_descriptor():
     low, high = 1e-3, 1e7
     for _ in range(80):
         middle = math.sqrt(low * high)
-        low, high = (middle, high) if riccati_test(plant.matrices(middle)).feasible else (low, middle)
+        feasible = riccati_test(plant.matrices(middle), setup.central).feasible
+        low, high = (middle, high) if feasible else (low, middle)
     rows = []
     for backoff in (1e-2, 1e-4, 1e-6, 1e-8, 1e-10):
-        test = riccati_test(plant.matrices(low * (1 - backoff)))
+        test = riccati_test(plant.matrices(low * (1 - backoff)), setup.central)
         f = test.filter
         inverse = np.linalg.inv(f.e)
         explicit = DescriptorFilter(np.eye(f.n_states), f.a @ inverse, f.b, f.c @ inverse, f.d,

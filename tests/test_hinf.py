@@ -196,6 +196,17 @@ def test_w_td_improper_by_k_with_internal_model(q):
     assert with_effort.gamma == pytest.approx(result.gamma, rel=1e-4)
 
 
+def test_certified_bound_survives_uncertain_verdicts_at_the_optimum(joint, joint_designs):
+    """With eps = 1e-5 the claim lands in the band of uncertain verdicts of the relaxed
+    problem; the boundary search steps above it until a rejection is certain."""
+    default = joint_designs[2]
+    result = design(joint.inner_loop_problem(2), Structure(4, 2, 2), method="hinf",
+                    control_effort=1e-5)
+    assert result.details.relaxed_upper is not None
+    assert result.gamma <= result.claimed_gamma <= result.bracket.upper
+    assert result.bracket.upper == pytest.approx(default.bracket.upper, rel=1e-5)
+
+
 def test_pseudo_plant_pole_does_not_change_the_optimum():
     """Q ranges over P~ RH-infinity whatever p: the optimum moves only through eps."""
     problem = _simple_problem(1)

@@ -29,12 +29,14 @@ Numerical choices (measured in ``benchmarks/hinf_table.py`` and the tests):
 * at each gamma the triple (A, [B1 B2], [C1; Cv]) is balanced by a diagonal
   similarity (SLICOT TB01ID), on top of the symplectic balancing of the Hamiltonian
   pencil in :mod:`qconvex.hinf.riccati`.  Measured on the two-inertia joint
-  (``benchmarks/hinf_table.py``, section C): with neither, the Riccati boundary
-  came out at 24.3 instead of 1831 (q = 1) and 0.0029 instead of 41497 (q = 2);
-  with the pencil balancing alone the verdicts were right but the filter built from
-  the stable subspace was not (complex gain, i.e. inconsistent roots, for q >= 1);
-  with TB01ID the verdicts and the filters were right down to lambda = 1e-7 times
-  the lowest corner frequency.
+  (``benchmarks/hinf_table.py``, section C; the model with the 0.2 ms delay and
+  W_TD improper by k): with neither, the Riccati boundary came out at 0.090
+  instead of 1496.9 (q = 1) and 2.80 instead of 30562 (q = 2), with inconsistent
+  verdicts below it; with the pencil balancing alone at 1232 and 6225 (consistent
+  but wrong); with TB01ID, with or without the pencil balancing, the verdicts and
+  the filters were right down to lambda = 1e-7 times the lowest corner frequency.
+  (On the earlier, delay-free model the pencil balancing alone gave the right
+  verdicts but filters with a complex gain for q >= 1.)
 * D12 = [0; (W_TD P~)(inf); eps] must have full rank (SLICOT's assumption (A2)).
   When W_TD P~ is strictly proper a control-effort row eps u is added: it is the
   weight eps |P~^-1| on |Q| (since u = Y w = (Q / P~) w), negligible below its

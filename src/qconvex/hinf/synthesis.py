@@ -64,16 +64,17 @@ __all__ = [
 
 #: Default lambda of (8) as a fraction of the lowest characteristic frequency.
 #: Measured on the two-inertia joint, q = 2 (benchmark section C): relative gap
-#: between the Riccati gamma and the verified gamma of (10) 2.4e-2, 2.5e-3, 4.1e-4,
-#: 2.4e-4 for ratios 1e-2, 1e-3, 1e-4, 1e-5, and no further change down to 1e-7
-#: (the rest is the backoff); the Riccati verdicts stayed consistent throughout.
+#: between the Riccati gamma and the verified gamma of (10) 3.3e-2, 4.3e-3, 7.8e-4,
+#: 5.1e-4 for ratios 1e-2, 1e-3, 1e-4, 1e-5, and 4.9e-4 at 1e-6 and 1e-7 (the rest
+#: is the backoff); the Riccati verdicts stayed consistent throughout.
 REGULARISATION_RATIO = 1e-5
 #: The control-effort row eps u reaches |W_TD| at EFFORT_CORNER_RATIO times the
-#: highest characteristic frequency.  Measured (two-inertia joint, q = 2, benchmark
-#: section C): at this ratio (eps = 1.5e-4) the Riccati claim is 0.065 % below the
-#: certified bound and the verified gamma 0.025 % below the best seen (eps = 1e-7),
-#: whose filter however has its fastest pole at 4e8 rad/s instead of 1.8e6 rad/s;
-#: eps = 1e-2 costs 4 %.
+#: highest characteristic frequency.  Measured on the delay-free two-inertia joint
+#: (W_TD proper, so P~ had relative degree k - 1 and the row was needed; q = 2): at
+#: this ratio (eps = 1.5e-4) the Riccati claim was 0.065 % below the certified bound
+#: and the verified gamma 0.025 % below the best seen (eps = 1e-7), whose filter
+#: however had its fastest pole at 4e8 rad/s instead of 1.8e6 rad/s; eps = 1e-2
+#: cost 4 %.  The current joint's W_TD is improper by k and needs no row.
 EFFORT_CORNER_RATIO = 1e3
 #: Growth of the backoff from one candidate to the next.  Measured (q = 2, k = 1):
 #: the verified gamma first rises with the backoff (the runaway pole of Q comes
@@ -494,6 +495,7 @@ def riccati_boundary(
             if tester.rejected / tester.lower - 1.0 <= settings.gamma_tolerance:
                 break
             tester(math.sqrt(tester.lower * tester.rejected))
+        _probe_certain_rejection(tester, settings)
     except DeadlineExpired as stop:
         status, message = Status.TIME_LIMIT, str(stop)
     except _TestBudget:
@@ -503,6 +505,27 @@ def riccati_boundary(
                               Status.INFEASIBLE if status is Status.CONVERGED else status,
                               message or "no gamma accepted")
     return BoundarySearch(tester.lower, tester.upper, tester.rejected, tester.tests, status, message)
+
+
+def _probe_certain_rejection(tester: _Tester, settings: SearchSettings) -> None:
+    """Step above the bracket until a rejection is certain (``upper`` is an upper bound).
+
+    Next to the optimum the verdicts are uncertain ("at the boundary"), so a bisection
+    can end with no certain rejection at all.  Measured on the two-inertia joint
+    (q = 2, effort row eps = 1e-5): the claim fell inside the band of uncertain verdicts of
+    the relaxed problem, 1.1e-6 relative wide, and the certified bound came out None.
+    The probe tests top (1 + d) with d = gamma_tolerance, growing by bracket_factor,
+    at most max_bracket_steps times.
+    """
+    if tester.upper is not None or tester.lower is None:
+        return
+    top = max(tester.lower, tester.rejected or tester.lower)
+    step = settings.gamma_tolerance
+    for _ in range(settings.max_bracket_steps):
+        tester(top * (1.0 + step))
+        if tester.upper is not None:
+            return
+        step *= settings.bracket_factor
 
 
 def _candidate(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float) -> Candidate:
