@@ -139,9 +139,10 @@ def test_default_search_and_pole_updates_raise_gamma() -> None:
     structure = Structure(3, 2, 0)
     problem = problem_for(0)
     classical = design(problem, Structure(2, 2, 0), method="binomial")
-    result = design(problem, structure, method="socp", families=("binomial",))
+    result = design(problem, structure, method="socp", families=("binomial",), hinf_start=False)
     path = result.details.gamma_path
     assert result.details.pole_source == "bandwidth search"
+    assert result.details.hinf_start_gamma is None and result.bracket.upper is None
     assert all(b >= a for a, b in zip(path, path[1:]))
     assert result.gamma >= path[0] * (1 - 1e-3)
     assert result.gamma > classical.gamma
@@ -208,6 +209,82 @@ def test_search_gamma_closed_form_and_failures() -> None:
     assert none.status is Status.INFEASIBLE and none.upper == 0.0
 
 
+def test_artefact_split_keeps_the_slow_partial_fractions() -> None:
+    """Q = 2e4 / ((s+1)(s+2)(s+1e4)): the slow part is the partial-fraction sum over the
+    poles -1 and -2 (residues of Q there); the pole -1e4 is the artefact."""
+    from qconvex.convex.hinf_poles import split_artefacts
+    from qconvex.qfilter import FilterCoefficients
+
+    roots = (-1.0, -2.0, -1e4)
+    gain = -np.prod(roots)
+    coefficients = FilterCoefficients([1.0], np.polynomial.polynomial.polyfromroots(roots) / gain)
+    a, b, c, artefacts = split_artefacts(coefficients, threshold=100.0)
+    assert np.allclose(artefacts, [-1e4], rtol=1e-9)
+    w0 = coefficients.frequency_scale
+    assert np.allclose(np.sort(np.linalg.eigvals(a).real * w0), [-2.0, -1.0], rtol=1e-9)
+    residues = {p: gain / np.prod([p - r for r in roots if r != p]) for p in roots[:2]}
+    for omega in (0.1, 1.0, 30.0):
+        x = 1j * omega / w0
+        slow = (c @ np.linalg.solve(x * np.eye(a.shape[0]) - a, b))[0, 0]
+        expected = sum(r / (1j * omega - p) for p, r in residues.items())
+        assert slow == pytest.approx(expected, rel=1e-9)
+
+
+def test_hinf_poles_are_the_fixed_poles_and_bound_the_design() -> None:
+    """poles="hinf": the poles are the H-infinity ones (artefacts moved), gamma <= the
+    certified H-infinity bound, and the default search starting there does better."""
+    from qconvex import hinf_limit
+    from qconvex.convex.hinf_poles import hinf_poles
+
+    problem, structure = problem_for(1), Structure(4, 2, 1)
+    start = hinf_poles(problem, structure, Deadline(None))
+    limit = hinf_limit(problem, 2)
+    assert start.upper == pytest.approx(limit.upper, rel=1e-12)
+    assert start.limit_gamma == pytest.approx(limit.gamma, rel=1e-12)
+    assert start.artefacts and all(abs(p) > start.threshold for p in start.artefacts)
+    assert start.reduction == "slow poles + moved" and start.slow_order < structure.order
+    result = design(problem, structure, method="socp", poles="hinf")
+    assert result.details.pole_source == "hinf" and result.details.n_pole_updates == 0
+    assert np.allclose(np.sort_complex(np.asarray(result.details.poles)),
+                       np.sort_complex(start.poles), rtol=1e-9)
+    assert 0.0 < result.gamma <= result.bracket.upper <= limit.upper
+    assert result.details.hinf_start_gamma == result.gamma
+    assert "artefact poles above" in result.details.hinf_note
+    assert_exact_structure(result, structure)
+    searched = design(problem, structure, method="socp")
+    assert searched.details.pole_source in ("hinf start", "bandwidth search")
+    assert searched.details.hinf_start_gamma == pytest.approx(result.gamma, rel=1e-9)
+    assert result.gamma <= searched.gamma <= limit.upper
+    assert searched.bracket.upper == limit.upper
+
+
+def test_default_search_stops_at_the_hinf_limit() -> None:
+    """Joint, q = 0, n = 5 = slow order: the H-infinity poles come within the tolerance
+    of the certified bound, so neither the families nor the pole updates are run."""
+    from qconvex.cases import load_case
+
+    problem = load_case("two_inertia_joint").inner_loop_problem(0)
+    result = design(problem, Structure(5, 2, 0), method="socp")
+    assert result.details.pole_source == "hinf start"
+    assert result.details.scan_bandwidths == () and result.details.n_pole_updates == 0
+    assert "bandwidth search skipped" in result.details.hinf_note
+    assert result.gamma >= (1.0 - 1e-3) * result.bracket.upper
+    with pytest.raises(InfeasibleError, match="the H-infinity poles .* admit no filter"):
+        design(problem, Structure(3, 2, 0), method="socp", poles="hinf")
+
+
+def test_default_search_falls_back_to_the_families() -> None:
+    """W_C with one integrator but q = 1: the H-infinity route rejects the problem."""
+    s = control.tf("s")
+    problem = InnerLoopProblem(integral_weight(0, 1.0) * (s + 0.5) / (s + 5.0), ROBUSTNESS)
+    result = design(problem, Structure(4, 2, 1), method="socp", pole_updates=0)
+    assert result.details.pole_source == "bandwidth search"
+    assert result.details.hinf_start_gamma is None
+    assert "H-infinity poles unavailable (InvalidStructureError" in result.details.hinf_note
+    with pytest.raises(InvalidStructureError, match="needs q \\+ 1 = 2"):
+        design(problem, Structure(4, 2, 1), method="socp", poles="hinf")
+
+
 def test_round_trip_keeps_details() -> None:
     result = design(problem_for(1), Structure(4, 2, 1), method="socp", poles="binomial",
                     bandwidth=20.0)
@@ -229,6 +306,8 @@ def test_round_trip_keeps_details() -> None:
     (dict(bandwidth=-1.0), ValueError, "bandwidth must be finite"),
     (dict(tolerance=2.0), ValueError, "tolerance must be in"),
     (dict(pole_updates=-1), ValueError, "pole_updates"),
+    (dict(poles="hinf", bandwidth=20.0), ValueError, "not to poles='hinf'"),
+    (dict(hinf_start="yes"), ValueError, "hinf_start must be True or False"),
 ])
 def test_option_errors(options: dict, error: type, match: str) -> None:
     with pytest.raises(error, match=match):

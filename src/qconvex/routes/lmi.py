@@ -115,11 +115,11 @@ class LmiRoute(ConvexRouteOptions):
             n_pole_updates=choice.n_updates, scan_bandwidths=choice.scan_bandwidths,
             scan_gammas=choice.scan_gammas,
             note=f"SOCP at the same poles: verified {fixed.verified_gamma:.6g}",
+            hinf_start_gamma=choice.hinf_start_gamma, hinf_note=choice.hinf_note,
         )
-        fixed_poles = choice.source != "bandwidth search" and not choice.n_updates
         return RouteOutcome(
             filter=final.coefficients(), claimed_gamma=claimed,
-            upper_bound=search.upper if fixed_poles else None,
+            upper_bound=choice.upper_bound(search.upper),
             n_solves=choice.n_solves + search.n_solves, n_iterations=search.n_solves,
             status=search.status, message=search.message, details=details,
         )

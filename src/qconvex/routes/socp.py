@@ -2,9 +2,11 @@
 
 ``design(problem, structure, method="socp", poles=..., **options)``:
 
-1. the denominator N is fixed (given poles, a given polynomial, or a named family at
-   a bandwidth) or chosen (bandwidth search over families, then convex-concave pole
-   updates, :mod:`qconvex.convex.poles`);
+1. the denominator N is fixed (given poles, a given polynomial, a named family at
+   a bandwidth, or ``poles="hinf"``: the poles of the full-order H-infinity Q
+   without its artefacts, reduced to order n, :mod:`qconvex.convex.hinf_poles`) or
+   chosen (the H-infinity poles and a bandwidth search over families, the better of
+   the two, then convex-concave pole updates, :mod:`qconvex.convex.poles`);
 2. the free numerator coefficients b_{q+1}..b_m are found by the gamma search of
    :mod:`qconvex.convex.gamma_search` on the cone program of
    :mod:`qconvex.convex.socp` (one second-order cone per grid frequency for the
@@ -25,7 +27,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from ..errors import InfeasibleError, SolverError, TimeLimitError
+from ..errors import InfeasibleError, QconvexError, SolverError, TimeLimitError
 from ..families import FAMILIES, family_denominator
 from ..limits import Deadline
 from ..problem import InnerLoopProblem
@@ -33,6 +35,7 @@ from ..results import GammaBracket, RouteDetails, Status
 from ..structure import Structure
 from ..convex.certificate import FixedPoleResult, FixedPoleSettings, design_fixed_poles
 from ..convex.frequency_data import FORMULATIONS
+from ..convex.hinf_poles import HinfPoles, hinf_poles
 from ..convex.gamma_search import GammaSearchSettings
 from ..convex.parametrization import ScaledFilter
 from ..convex.poles import (
@@ -44,8 +47,11 @@ from ..convex.poles import (
 from ..convex.socp import SolverSettings
 from .base import Route, RouteOutcome
 
-__all__ = ["SocpRoute", "SocpDetails", "PoleChoice", "choose_poles", "ConvexRouteOptions"]
+__all__ = ["SocpRoute", "SocpDetails", "PoleChoice", "choose_poles", "ConvexRouteOptions",
+           "HINF_POLES"]
 
+#: The pole source "the poles of the H-infinity design reduced to order n".
+HINF_POLES = "hinf"
 #: Families whose bandwidth is searched when no poles are given.
 DEFAULT_FAMILIES = ("binomial", "butterworth")
 #: Pole updates made by default when no poles are given (0 when poles are given).
@@ -65,7 +71,9 @@ class SocpDetails(RouteDetails):
         "stacked" (one cone per frequency) or "separate" (|W_TD Q| and
         gamma |W_C (1 - Q)| bounded separately); "lmi" for the grid-free route.
     pole_source : str
-        "poles", "denominator", "family" (given bandwidth), "bandwidth search".
+        "poles", "denominator", "family" (given bandwidth), "bandwidth search",
+        "hinf" (``poles="hinf"``) or "hinf start" (the default search chose the
+        H-infinity poles over the families).
     family : str or None
         The family of the starting poles.
     bandwidth : float or None
@@ -92,6 +100,12 @@ class SocpDetails(RouteDetails):
         The bandwidth scan of the winning family (verified gamma; 0 = infeasible).
     note : str
         Remarks (frequency data, stopping reasons).
+    hinf_start_gamma : float or None
+        Verified gamma of the fixed-pole design at the H-infinity poles (0 when they
+        make the robustness bound infeasible; None when not tried or the H-infinity
+        route failed, see ``hinf_note``).
+    hinf_note : str
+        How the H-infinity poles were obtained (reduction, artefacts), or why not.
     """
 
     formulation: str
@@ -110,6 +124,8 @@ class SocpDetails(RouteDetails):
     scan_bandwidths: tuple[float, ...] = field(default=())
     scan_gammas: tuple[float, ...] = field(default=())
     note: str = ""
+    hinf_start_gamma: float | None = None
+    hinf_note: str = ""
 
 
 @dataclass(frozen=True)
@@ -134,6 +150,14 @@ class PoleChoice:
         The worst stopping status met on the way (CONVERGED if none).
     message : str
         Details.
+    hinf_start_gamma : float or None
+        See :attr:`SocpDetails.hinf_start_gamma`.
+    hinf_note : str
+        See :attr:`SocpDetails.hinf_note`.
+    limit_upper : float or None
+        The certified H-infinity upper bound for relative degree k (an upper bound
+        on the gamma of every filter of the structure), when the H-infinity poles
+        were computed.
     """
 
     result: FixedPoleResult
@@ -147,6 +171,25 @@ class PoleChoice:
     scan_gammas: tuple[float, ...]
     status: Status
     message: str
+    hinf_start_gamma: float | None = None
+    hinf_note: str = ""
+    limit_upper: float | None = None
+
+    @property
+    def fixed(self) -> bool:
+        """Whether the poles were given (not searched) and kept (no pole update)."""
+        return self.source in ("poles", "denominator", "family", "hinf") and not self.n_updates
+
+    def upper_bound(self, fixed_pole_upper: float | None) -> float | None:
+        """An upper bound on the gamma the route can reach, or None.
+
+        ``fixed_pole_upper`` (the bound of the final fixed-pole solve) counts only for
+        fixed poles; the certified H-infinity bound (``limit_upper``) bounds every
+        filter of relative degree >= k, searched or not.
+        """
+        bounds = [b for b in ((fixed_pole_upper if self.fixed else None), self.limit_upper)
+                  if b is not None]
+        return min(bounds) if bounds else None
 
 
 @dataclass(frozen=True)
@@ -156,15 +199,23 @@ class ConvexRouteOptions(Route):
     Parameters
     ----------
     poles : None, str or sequence of complex, optional
-        None: search (bandwidth search over ``families``, then pole updates); a
-        family name ("binomial", "butterworth", "bessel") at ``bandwidth`` (searched
-        if None); or the n poles of Q (rad/s, stable, conjugate pairs).
+        None: search (the H-infinity poles if ``hinf_start``, and a bandwidth search
+        over ``families``; the better start gets the pole updates); a family name
+        ("binomial", "butterworth", "bessel") at ``bandwidth`` (searched if None);
+        "hinf": the poles of the full-order H-infinity Q without its artefacts,
+        reduced to order n (:mod:`qconvex.convex.hinf_poles`); or the n poles of Q
+        (rad/s, stable, conjugate pairs).
     denominator : sequence of float, optional
         N as ascending coefficients a_0..a_n (stable); overrides ``poles``.
     bandwidth : float, optional
         Bandwidth (rad/s) of a family given by ``poles``.
     families : tuple of str, optional
         Families searched when ``poles`` is None.
+    hinf_start : bool, optional
+        With ``poles=None``, also try the H-infinity poles as a start (default
+        True).  When their design is within ``tolerance`` of the certified
+        H-infinity bound, no family can do better and the bandwidth search is
+        skipped; when the H-infinity route fails, the families alone are used.
     pole_updates : int, optional
         Bound on the convex-concave pole updates (default: see Notes).
     trust_radius : float, optional
@@ -210,6 +261,7 @@ class ConvexRouteOptions(Route):
     denominator: tuple[float, ...] | None = None
     bandwidth: float | None = None
     families: tuple[str, ...] = DEFAULT_FAMILIES
+    hinf_start: bool = True
     pole_updates: int | None = None
     trust_radius: float = 0.9
     update_tolerance: float = 1e-3
@@ -231,9 +283,14 @@ class ConvexRouteOptions(Route):
     def __post_init__(self) -> None:
         if self.poles is not None and not isinstance(self.poles, str):
             object.__setattr__(self, "poles", tuple(complex(p) for p in np.ravel(self.poles)))
-        if isinstance(self.poles, str) and self.poles not in FAMILIES:
-            raise ValueError(f"unknown pole family {self.poles!r}; choose one of {FAMILIES} "
-                             "or give the poles as numbers")
+        if isinstance(self.poles, str) and self.poles not in FAMILIES + (HINF_POLES,):
+            raise ValueError(f"unknown pole family {self.poles!r}; choose one of {FAMILIES}, "
+                             f"{HINF_POLES!r} (the reduced H-infinity poles) or give the poles "
+                             "as numbers")
+        if self.poles == HINF_POLES and self.bandwidth is not None:
+            raise ValueError("bandwidth applies to a pole family, not to poles='hinf'")
+        if not isinstance(self.hinf_start, bool):
+            raise ValueError(f"hinf_start must be True or False, got {self.hinf_start!r}")
         if self.denominator is not None:
             object.__setattr__(self, "denominator", tuple(float(a) for a in self.denominator))
         if self.grid is not None:
@@ -297,12 +354,16 @@ def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structu
         If no searched or given pole set admits ||W_TD Q|| < 1.
     SolverError, TimeLimitError
         If the searches produced no verified filter (with the bracket and status).
+    InvalidStructureError, InvalidWeightError
+        With ``poles="hinf"``, when the H-infinity route cannot take the problem.
     """
     settings = options.fixed_pole_settings()
     family, bandwidth = None, None
     scan_b: tuple[float, ...] = ()
     scan_g: tuple[float, ...] = ()
     solves = 0
+    hinf_gamma: float | None = None
+    hinf_note, limit_upper = "", None
     if options.denominator is not None or (options.poles is not None
                                            and not isinstance(options.poles, str)):
         if options.denominator is not None:
@@ -311,41 +372,55 @@ def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structu
             den, source = denominator_from_poles(options.poles, structure), "poles"
         start = ScaledFilter.from_denominator(den, structure)
         result = design_fixed_poles(problem, start, settings, deadline)
+        solves += result.n_solves
+    elif options.poles == HINF_POLES:
+        source = "hinf"
+        start_poles = hinf_poles(problem, structure, deadline)
+        hinf_note, limit_upper = _describe(start_poles), start_poles.upper
+        start = ScaledFilter.from_denominator(denominator_from_poles(start_poles.poles, structure),
+                                              structure)
+        result = design_fixed_poles(problem, start, settings, deadline)
+        solves += result.n_solves
+        hinf_gamma = result.verified_gamma
+        if result.status is Status.INFEASIBLE:
+            raise InfeasibleError(
+                f"the H-infinity poles ({hinf_note}) admit no filter of {structure} with "
+                f"||W_TD Q||_inf < 1 on the grid; use poles=None (the default search falls "
+                "back to the families there)",
+                bracket=GammaBracket(0.0, limit_upper), status=Status.INFEASIBLE,
+            )
     elif isinstance(options.poles, str) and options.bandwidth is not None:
         family, bandwidth, source = options.poles, options.bandwidth, "family"
         start = ScaledFilter.from_denominator(
             family_denominator(family, structure.order, bandwidth), structure)
         result = design_fixed_poles(problem, start, settings, deadline)
+        solves += result.n_solves
     else:
-        source = "bandwidth search"
-        families = (options.poles,) if isinstance(options.poles, str) else options.families
-        loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
-        best = None
-        for name in families:
-            search = bandwidth_search(problem, structure, name, loose, deadline,
-                                      options.scan_points, options.scan_decades, SCAN_TOLERANCE)
-            solves += search.n_solves
-            if search.result is not None and (best is None or
-                                              search.result.verified_gamma > best.result.verified_gamma):
-                best = search
-        if best is None:
-            raise InfeasibleError(
-                f"no bandwidth of the families {families} gives a filter of {structure} with "
-                "||W_TD Q||_inf < 1 on the grid; give poles explicitly or relax W_TD",
-                bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
-            )
-        family, bandwidth = best.family, best.bandwidth
-        scan_b, scan_g = best.bandwidths, best.gammas
-        start = ScaledFilter.from_denominator(
-            family_denominator(family, structure.order, bandwidth), structure)
-        result = design_fixed_poles(problem, start, settings, deadline,
-                                    active=best.result.active_grid)
-    solves += result.n_solves
+        candidate = None
+        if options.poles is None and options.hinf_start:
+            candidate, hinf_gamma, hinf_note, limit_upper = _hinf_candidate(
+                problem, structure, settings, deadline)
+            if candidate is not None:
+                solves += candidate.n_solves
+        if candidate is not None and limit_upper is not None \
+                and candidate.verified_gamma >= (1.0 - options.tolerance) * limit_upper:
+            result, source = candidate, "hinf start"
+            hinf_note += (f"; within tolerance={options.tolerance:g} of the certified bound "
+                          f"{limit_upper:.6g}: bandwidth search skipped")
+        else:
+            result, source, family, bandwidth, scan_b, scan_g, spent = _family_start(
+                options, problem, structure, deadline, candidate)
+            solves += spent
     _raise_without_filter(result, structure)
     path: tuple[float, ...] = (result.verified_gamma,)
     updates = options.number_of_updates()
     status, message = result.status, result.message
     n_updates = 0
+    if updates and limit_upper is not None \
+            and result.verified_gamma >= (1.0 - options.update_tolerance) * limit_upper:
+        updates = 0
+        message = (f"pole updates skipped: within update_tolerance={options.update_tolerance:g} "
+                   f"of the certified H-infinity bound {limit_upper:.6g}")
     if updates and not deadline.expired():
         record = update_poles(problem, result, settings, deadline, updates,
                               options.trust_radius, options.update_tolerance)
@@ -359,7 +434,73 @@ def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structu
             status, message = Status.CONVERGED, "pole updates: " + record.message
     return PoleChoice(result=result, source=source, family=family, bandwidth=bandwidth,
                       gamma_path=path, n_updates=n_updates, n_solves=solves,
-                      scan_bandwidths=scan_b, scan_gammas=scan_g, status=status, message=message)
+                      scan_bandwidths=scan_b, scan_gammas=scan_g, status=status, message=message,
+                      hinf_start_gamma=hinf_gamma, hinf_note=hinf_note, limit_upper=limit_upper)
+
+
+def _describe(start: HinfPoles) -> str:
+    """One line on how the H-infinity poles were obtained."""
+    artefacts = ", ".join(f"{abs(p):.3g}" for p in start.artefacts) or "none"
+    return (f"{start.reduction} of the full-order H-infinity Q (order "
+            f"{len(start.full_order_poles)}, limit {start.limit_gamma:.6g}); artefact poles "
+            f"above {start.threshold:.3g} rad/s: {artefacts}")
+
+
+def _hinf_candidate(problem: InnerLoopProblem, structure: Structure, settings: FixedPoleSettings,
+                    deadline: Deadline) -> tuple[FixedPoleResult | None, float | None, str,
+                                                 float | None]:
+    """The certified design at the H-infinity poles, or None (never raises a QconvexError).
+
+    Returns (result or None, its verified gamma or None, note, certified H-infinity bound).
+    """
+    try:
+        start_poles = hinf_poles(problem, structure, deadline)
+    except QconvexError as error:
+        return None, None, f"H-infinity poles unavailable ({type(error).__name__}: {error})", None
+    note = _describe(start_poles)
+    start = ScaledFilter.from_denominator(denominator_from_poles(start_poles.poles, structure),
+                                          structure)
+    result = design_fixed_poles(problem, start, settings, deadline)
+    if result.coefficients is None or not result.verified_gamma > 0.0:
+        return None, 0.0, note + "; no verified filter at these poles", start_poles.upper
+    return result, result.verified_gamma, note, start_poles.upper
+
+
+def _family_start(options: ConvexRouteOptions, problem: InnerLoopProblem, structure: Structure,
+                  deadline: Deadline, candidate: FixedPoleResult | None) -> tuple:
+    """Bandwidth search over the families; the better of its winner and ``candidate``.
+
+    Returns (result, source, family, bandwidth, scan bandwidths, scan gammas, solves);
+    the solves exclude those of ``candidate``.
+    """
+    families = (options.poles,) if isinstance(options.poles, str) else options.families
+    loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    best = None
+    solves = 0
+    for name in families:
+        search = bandwidth_search(problem, structure, name, loose, deadline,
+                                  options.scan_points, options.scan_decades, SCAN_TOLERANCE)
+        solves += search.n_solves
+        if search.result is not None and (best is None or
+                                          search.result.verified_gamma > best.result.verified_gamma):
+            best = search
+    if best is None:
+        if candidate is not None:
+            return candidate, "hinf start", None, None, (), (), solves
+        raise InfeasibleError(
+            f"no bandwidth of the families {families} gives a filter of {structure} with "
+            "||W_TD Q||_inf < 1 on the grid; give poles explicitly or relax W_TD",
+            bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
+        )
+    start = ScaledFilter.from_denominator(
+        family_denominator(best.family, structure.order, best.bandwidth), structure)
+    result = design_fixed_poles(problem, start, options.fixed_pole_settings(), deadline,
+                                active=best.result.active_grid)
+    scan = (best.bandwidths, best.gammas)
+    solves += result.n_solves
+    if candidate is not None and candidate.verified_gamma > result.verified_gamma:
+        return candidate, "hinf start", best.family, best.bandwidth, *scan, solves
+    return result, "bandwidth search", best.family, best.bandwidth, *scan, solves
 
 
 def _raise_without_filter(result: FixedPoleResult, structure: Structure) -> None:
@@ -419,12 +560,12 @@ class SocpRoute(ConvexRouteOptions):
             base_grid_size=result.base_grid_size, n_refinements=result.n_refinements,
             certified=result.certified, upper_bound=result.upper, gamma_path=choice.gamma_path,
             n_pole_updates=choice.n_updates, scan_bandwidths=choice.scan_bandwidths,
-            scan_gammas=choice.scan_gammas, note=note,
+            scan_gammas=choice.scan_gammas, note=note, hinf_start_gamma=choice.hinf_start_gamma,
+            hinf_note=choice.hinf_note,
         )
         return RouteOutcome(
             filter=result.coefficients, claimed_gamma=result.gridded_gamma,
-            upper_bound=result.upper if choice.source != "bandwidth search" and not choice.n_updates
-            else None,
+            upper_bound=choice.upper_bound(result.upper),
             n_solves=choice.n_solves, n_iterations=len(choice.gamma_path),
             status=choice.status, message=choice.message, details=details,
         )
