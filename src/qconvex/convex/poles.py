@@ -11,6 +11,9 @@ reduced H-infinity poles 0.988-0.998).  This module provides
   Brent refinement of the verified gamma;
 * :func:`update_poles`: convex-concave pole updates that raise gamma.
 
+The poles of the H-infinity design reduced to order n are in
+:mod:`.hinf_poles` (``poles="hinf"``, and the first start of the default search).
+
 Notes
 -----
 **Pole update** (convex-concave procedure, after Karimi and Galdos' frequency-domain
