@@ -158,6 +158,15 @@ def test_continuous_only_methods_are_refused(method):
         design(tustin_problem(1e-3), TINY, method=method)
 
 
+def test_the_continuous_hinf_start_is_refused():
+    with pytest.raises(ValueError, match="hinf_start=True is not available"):
+        design(tustin_problem(1e-3), TINY, method="socp", hinf_start=True)
+    with pytest.raises(ValueError, match="poles='hinf' is not available"):
+        design(tustin_problem(1e-3), TINY, method="socp", poles="hinf")
+    result = design(tustin_problem(1e-3), TINY, method="socp", pole_updates=0)
+    assert result.details.pole_source == "bandwidth search" and not result.details.hinf_note
+
+
 def test_unknown_options_and_methods():
     with pytest.raises(TypeError, match="unknown option"):
         design(tustin_problem(1e-3), TINY, method="socp", sampling_time=1e-3)

@@ -25,8 +25,10 @@ continuous-time filters (a continuous KYP lemma, continuous Riccati equations) a
 refused.
 
 Options are those of the route (e.g. :class:`qconvex.routes.socp.SocpRoute`), with
-one reading to note: ``poles`` and ``denominator`` are in delta (rad/s-like;
-z_p = 1 + Ts p), so the continuous choice carries over as Ts -> 0.
+two differences: ``poles`` and ``denominator`` are in delta (rad/s-like;
+z_p = 1 + Ts p), so the continuous choice carries over as Ts -> 0; and the SOCP
+route's continuous H-infinity start is off (``hinf_start=False``, ``poles="hinf"``
+refused): it synthesises a continuous Q whose certified bound does not bound Q(z).
 """
 
 from __future__ import annotations
@@ -71,6 +73,24 @@ def _check_fixed_poles(route: object, problem: SampledProblem, structure: Struct
             f"gives z = {z[outside[0]]:.6g} with |z| >= 1 (Ts = {ts:.6g} s).  Stable delta-poles "
             f"satisfy |1 + Ts p| < 1, e.g. real p in (-2/Ts, 0) = (-{2 / ts:.6g}, 0) rad/s"
         )
+
+
+def _sampled_options(method: str, options: dict) -> dict:
+    """The route options for a sampled problem: no continuous H-infinity start.
+
+    The SOCP route's H-infinity start synthesises a *continuous-time* Q and uses its
+    certified bound to stop the search; neither applies to Q(z), so ``hinf_start``
+    defaults to False and ``poles="hinf"`` is refused.
+    """
+    if method != "socp":
+        return dict(options)
+    if options.get("hinf_start", False):
+        raise ValueError("hinf_start=True is not available for a SampledProblem: the H-infinity "
+                         "route designs continuous-time filters (its bound is not a bound on Q(z))")
+    if isinstance(options.get("poles"), str) and options["poles"] == "hinf":
+        raise ValueError("poles='hinf' is not available for a SampledProblem: the H-infinity route "
+                         "designs continuous-time filters; use a family or delta-poles")
+    return {**options, "hinf_start": False}
 
 
 def design_sampled(
@@ -134,6 +154,7 @@ def design_sampled(
             f"method {method!r} designs continuous-time filters only; for a SampledProblem "
             f"choose one of {SAMPLED_METHODS}"
         )
+    options = _sampled_options(method, options)
     route = make_route(method, options)
     _check_fixed_poles(route, problem, structure)
     problem.check_structure(structure)
