@@ -1,6 +1,6 @@
 """Sampled-data DOBs (issue 5, item 6): discrete Q(z) for the HDD benchmark, verified in z.
 
-Run:  python benchmarks/sampled_table.py          (about four minutes on 2 cores)
+Run:  python benchmarks/sampled_table.py          (about five minutes on 2 cores)
 
 Prints
   A. HDD NSS/MSS benchmark v1 and v2 (Ts = 37.9 us, Td = 10 us), q = 0, 1, 2, order
@@ -24,7 +24,6 @@ qconvex.evaluate on the case's problem.
 from __future__ import annotations
 
 import math
-import statistics
 import sys
 import time
 
@@ -32,7 +31,7 @@ import control
 import numpy as np
 import slycot
 
-from qconvex import InnerLoopProblem, Structure, design, evaluate
+from qconvex import Structure, design, evaluate
 from qconvex.cases import load_case
 from qconvex.export import discretize
 from qconvex.sampled import (
@@ -169,7 +168,7 @@ def section_a():
         check = FamilyCheck(case, circle_grid(case, sampled_plants, CHECK_UNIFORM_POINTS, nyquist_included=True))
         for q in (0, 1, 2):
             structure = case.structures(q)[ORDER_OFFSET]
-            n, k = structure.order, structure.relative_degree
+            n = structure.order
             one_sample = Structure(n, 1, q)
             start = time.perf_counter()
             continuous = design(case.inner_loop_problem(q), structure, method="socp")
@@ -262,6 +261,7 @@ def section_c(designs):
         robustness_product = control.ss(weight * q_tf)
         rows.append([
             name, q, fmt(evaluation.gamma, 10), fmt(gridded, 10), fmt((gridded - evaluation.gamma) / gridded, 2),
+            fmt((evaluation.gamma_upper - evaluation.gamma) / evaluation.gamma_upper, 2),
             fmt(evaluation.binding_frequency, 6), fmt((at_binding - evaluation.gamma) / at_binding, 2),
             fmt(evaluation.robustness_norm, 10), fmt(_ab13dd(robustness_series), 10),
             fmt(_ab13dd(robustness_product), 10),
@@ -281,10 +281,13 @@ def section_c(designs):
         t_continuous = (time.perf_counter() - t0) / reps
         speed.append([name, q, fmt(t_sampled * 1e3, 3), fmt(t_continuous * 1e3, 3),
                       fmt(t_sampled / t_continuous, 3)])
-    table(["case", "q", "certified gamma", "grid min (400k pts)", "rel gap", "binding w", "gap there",
+    table(["case", "q", "certified gamma", "grid min (400k pts)", "rel gap", "bracket", "binding w", "gap there",
            "||W_TD Q|| (ours)", "AB13DD series", "AB13DD z-product"], rows)
-    print("'gap there': (ratio at the evaluator's binding frequency - certified gamma) / ratio; the "
-          "bracket's width is 1e-8, so the grid's larger gap is the grid missing a sharp minimum.  "
+    print("'bracket': the evaluator's own relative bracket width (gamma_upper - gamma) / gamma_upper; "
+          "'gap there': (ratio at its binding frequency - certified gamma) / ratio.  The bracket "
+          "closes to 1e-8 unless ||W_TD Q|| is within about 1e-3 of 1: the chord lower bound then "
+          "loses the norm accuracy (1e-10) divided by 1 - ||W_TD Q||^2, the same in the continuous "
+          "evaluator, and the gap to the grid is that width.  "
           "'AB13DD z-product': the same norm on control.ss(W_TD * Q), the z-companion form of the "
           "product (low where that form is ill-conditioned).\n")
     print("Speed of one evaluation (mean of 5): sampled evaluator vs the continuous evaluator on the "

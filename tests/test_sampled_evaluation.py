@@ -400,3 +400,16 @@ def test_characteristic_frequencies_stay_below_nyquist():
     assert grid[-1] == pytest.approx(math.pi / ts) and grid.max() <= math.pi / ts
     with pytest.raises(InvalidGridError, match="above the Nyquist"):
         problem.validate_grid(np.logspace(0, 6, 100))
+
+
+def test_delta_weight_and_continuous_weight_errors():
+    ts = 1e-3
+    w_c = discrete_integral_weight(0, 1.0, ts)
+    with pytest.raises(InvalidWeightError, match="pole\\(s\\) at z = 1"):
+        SampledProblem(w_c, tustin_weight(control.tf([1.0], [1.0, 0.0]), ts), ts)
+    with pytest.raises(InvalidWeightError, match="dt = 0.002"):
+        SampledProblem(w_c, tustin_weight(makeweight(0.1, 10.0, 2.0), 2e-3), ts)
+    with pytest.raises(InvalidGridError, match="a grid is needed"):
+        validate_sampled_weight(makeweight(0.1, 10.0, 2.0), "W_TD", ts, allow_integrators=False)
+    with pytest.raises(InvalidWeightError, match="right half plane|Re >= 0"):
+        SampledProblem(w_c, control.tf([1.0], [1.0, -1.0]), ts)

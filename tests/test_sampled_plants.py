@@ -7,7 +7,6 @@ import math
 import control
 import numpy as np
 import pytest
-import scipy.signal
 
 from qconvex import Structure
 from qconvex.errors import InvalidGridError

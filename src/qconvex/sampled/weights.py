@@ -43,7 +43,6 @@ from .frequency import (
     nyquist_frequency,
     to_w_plane_frequency,
     validate_sampled_grid,
-    z_variable,
 )
 from .polynomials import deflate_unit_root, z_to_delta
 
