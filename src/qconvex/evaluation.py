@@ -32,6 +32,11 @@ s^(q+1) R(s) / N(s) with the integrators of W_C cancelled exactly.  The reported
 
 For frequency-data weights the problem is only defined at the data frequencies and
 the same quantities are computed there (``exact`` is False).
+
+The iteration needs only realisations of A and B and their values at a frequency,
+so it serves every :class:`qconvex.problem.StackedProblem`: for the closed-loop
+rows of (20), A = W_SD (1 - Q) / (1 + L) and B = W_T T0 + (W_T / (1 + L)) Q, the
+constant part W_T T0 realised in parallel with the weighted Q.
 """
 
 from __future__ import annotations
@@ -44,10 +49,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidStructureError
 from .norms import NORM_TOLERANCE, hinf_norm
-from .problem import InnerLoopProblem
+from .problem import StackedProblem
 from .qfilter import FilterCoefficients, as_filter_coefficients
 from . import polynomial
-from .realization import Realization, companion, series, stack_outputs, zpk_cascade
+from .realization import Realization, companion, parallel, series, stack_outputs, zpk_cascade
 from .structure import Structure
 from .weights import RationalWeight
 
@@ -160,16 +165,19 @@ def _at(value: float | None) -> str:
 
 
 def stacked_responses(
-    problem: InnerLoopProblem, q_filter: object, omega: ArrayLike
+    problem: StackedProblem, q_filter: object, omega: ArrayLike
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     """W_C(jw) (1 - Q(jw)) and W_TD(jw) Q(jw) at the given frequencies, exactly.
 
     1 - Q is evaluated from (N - M) / N with its zeros at s = 0 cancelled against the
-    integrators of W_C, so the values are accurate down to w = 0.
+    integrators of W_C, so the values are accurate down to w = 0.  For a problem
+    with a constant row part c (the closed-loop form of (20)) the second row is
+    W_B Q + c.
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
+        (29) (an :class:`InnerLoopProblem`) or another stacked problem.
     q_filter : control.TransferFunction or FilterCoefficients
     omega : array_like
         Frequencies in rad/s (for frequency-data weights: data frequencies).
@@ -184,16 +192,19 @@ def stacked_responses(
     performance = problem.performance.response(omega, s_power=j0) * \
         coefficients.sensitivity_response(omega, s_power=-j0)
     robustness = problem.robustness.response(omega) * coefficients.response(omega)
+    offset = problem.robustness_offset
+    if offset is not None:
+        robustness = robustness + offset.response(omega)
     return performance, robustness
 
 
-def gridded_gamma(problem: InnerLoopProblem, q_filter: object, omega: ArrayLike) -> float:
+def gridded_gamma(problem: StackedProblem, q_filter: object, omega: ArrayLike) -> float:
     """The gamma of (29) checked only at the given frequencies (an upper bound).
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        The weights W_C and W_TD.
+    problem : StackedProblem
+        The weights W_C and W_TD (or another stacked problem).
     q_filter : control.TransferFunction or FilterCoefficients
         The filter Q = M / N.
     omega : array_like
@@ -231,7 +242,7 @@ def _sensitivity_zeros(coefficients: FilterCoefficients) -> int:
 
 
 def evaluate(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     q_filter: object,
     *,
     tolerance: float = GAMMA_TOLERANCE,
@@ -241,8 +252,10 @@ def evaluate(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        The weights W_C and W_TD.
+    problem : StackedProblem
+        The weights W_C and W_TD of (29) (an :class:`InnerLoopProblem`), or another
+        stacked problem, || [gamma W_A (1 - Q); W_B Q + c] || < 1 (the closed-loop
+        rows of (20)).
     q_filter : control.TransferFunction, control.StateSpace or FilterCoefficients
         The filter Q = M / N.
     tolerance : float, optional
@@ -280,10 +293,11 @@ def evaluate(
     """
     coefficients = as_filter_coefficients(q_filter)
     n, k, q = coefficients.order, coefficients.relative_degree, coefficients.internal_model_order
+    weight_label, row_label = problem.WEIGHT_LABELS[1], problem.ROW_LABELS[1]
     if problem.robustness.excess > k:
         raise InvalidStructureError(
-            f"W_TD grows like s^{problem.robustness.excess} but the Q-filter has relative "
-            f"degree {k}: W_TD Q is improper and ||W_TD Q||_inf is infinite"
+            f"{weight_label} grows like s^{problem.robustness.excess} but the Q-filter has "
+            f"relative degree {k}: {row_label} is improper and ||{row_label}||_inf is infinite"
         )
     poles = coefficients.poles()
     abscissa = float(np.max(poles.real))
@@ -310,11 +324,7 @@ def evaluate(
     q_norm = hinf_norm(coefficients.q_realization(w0)).value
     sensitivity_norm = hinf_norm(coefficients.sensitivity_realization(w0, 0)).value
 
-    extra = max(robustness_weight.excess, 0)
-    robustness_row = series([
-        robustness_weight.realization(w0, extra_poles=extra),
-        coefficients.q_realization(w0, numerator_factor=_binomial_row(extra)),
-    ])
+    robustness_row = _robustness_realization(problem, coefficients, w0)
     robustness = hinf_norm(robustness_row)
     robustness_peak = robustness.peak_frequency * w0
     r = performance_weight.integrators
@@ -327,8 +337,8 @@ def evaluate(
         return Evaluation(
             gamma=0.0, gamma_upper=0.0, performance_norm=math.inf,
             performance_peak_frequency=0.0, binding_frequency=0.0, feasible=False,
-            message=(f"W_C has {r} integrators but 1 - Q has only {j0} zeros at s = 0: "
-                     "W_C (1 - Q) is unbounded"),
+            message=(f"{problem.WEIGHT_LABELS[0]} has {r} integrators but 1 - Q has only "
+                     f"{j0} zeros at s = 0: {problem.ROW_LABELS[0]} is unbounded"),
             **common,
         )
     performance_row = _performance_realization(performance_weight, coefficients, w0, j0)
@@ -339,7 +349,8 @@ def evaluate(
             gamma=0.0, gamma_upper=0.0, performance_norm=performance.value,
             performance_peak_frequency=performance_peak, binding_frequency=robustness_peak,
             feasible=False,
-            message=f"||W_TD Q||_inf = {robustness.value:.6g} >= 1: no gamma satisfies (29)",
+            message=(f"||{row_label}||_inf = {robustness.value:.6g} >= 1: no gamma "
+                     f"satisfies {problem.EQUATION}"),
             **common,
         )
     lower, upper, binding = _gamma_bracket(
@@ -355,6 +366,28 @@ def evaluate(
         performance_peak_frequency=performance_peak, binding_frequency=binding,
         feasible=lower > 0.0, message=message, **common,
     )
+
+
+def _robustness_realization(
+    problem: StackedProblem, coefficients: FilterCoefficients, w0: float
+) -> Realization:
+    """Realisation in s' = s / w0 of W_B Q (+ c), W_B possibly improper by e <= k.
+
+    W_B gets e poles at s' = -1 and Q the numerator factor (s' + 1)^e; a constant
+    row part c (proper) is added in parallel.
+    """
+    weight = problem.robustness
+    assert isinstance(weight, RationalWeight)
+    extra = max(weight.excess, 0)
+    row = series([
+        weight.realization(w0, extra_poles=extra),
+        coefficients.q_realization(w0, numerator_factor=_binomial_row(extra)),
+    ])
+    offset = problem.robustness_offset
+    if offset is None:
+        return row
+    assert isinstance(offset, RationalWeight) and offset.excess <= 0
+    return parallel(row, offset.realization(w0))
 
 
 def _performance_realization(
@@ -390,7 +423,7 @@ def _binomial_row(power: int) -> NDArray[np.float64]:
 
 
 def _row_values(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     coefficients: FilterCoefficients,
     performance_row: Realization,
     robustness_row: Realization,
@@ -406,7 +439,7 @@ def _row_values(
 
 
 def _gamma_bracket(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     coefficients: FilterCoefficients,
     performance_row: Realization,
     robustness_row: Realization,
@@ -451,7 +484,7 @@ def _gamma_bracket(
 
 
 def _evaluate_on_data(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     coefficients: FilterCoefficients,
     abscissa: float,
     found: dict,

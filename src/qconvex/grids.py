@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidGridError
-from .problem import InnerLoopProblem
+from .problem import StackedProblem
 from .weights import validate_frequencies
 
 __all__ = ["frequency_grid", "validate_grid", "MAX_GRID_SPACING_DECADES"]
@@ -23,7 +23,7 @@ MAX_GRID_SPACING_DECADES = 0.25
 
 
 def frequency_grid(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     points: int = 1000,
     decades: float = 3.0,
     include: ArrayLike = (),
@@ -32,8 +32,8 @@ def frequency_grid(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        Sets the band (:meth:`InnerLoopProblem.frequency_band`) and the corners.
+    problem : StackedProblem
+        Sets the band (:meth:`StackedProblem.frequency_band`) and the corners.
     points : int, optional
         Number of log-spaced points (before the corners and ``include`` are merged).
     decades : float, optional
@@ -62,7 +62,7 @@ def frequency_grid(
 
 
 def validate_grid(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     grid: ArrayLike,
     max_spacing_decades: float = MAX_GRID_SPACING_DECADES,
 ) -> NDArray[np.float64]:

@@ -16,11 +16,17 @@ Admissible weights (checked here, with messages that say how to fix them):
   W_TD Q is proper, i.e. e <= k;
 * frequency-response data (``control.FrequencyResponseData``) for either weight;
   such a problem is only defined on the data's frequencies.
+
+:class:`StackedProblem` is the form every evaluator and gridded method reads:
+|| [gamma W_A (1 - Q); W_B Q + c] ||_inf < 1, of which (29) is the case c = 0 and
+the closed-loop problem (20) another instance (c = W_T T0, see
+:mod:`qconvex.closed_loop_problem`).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 import scipy.optimize
@@ -30,14 +36,121 @@ from .errors import InfeasibleError, InvalidStructureError
 from .structure import Structure
 from .weights import Weight, validate_weight
 
-__all__ = ["InnerLoopProblem"]
+__all__ = ["StackedProblem", "InnerLoopProblem"]
 
 # Search band for the 0 dB crossings that give a weight its frequency scale.
 _CROSSOVER_SEARCH = (1e-12, 1e12)
 
 
+class StackedProblem:
+    """The common form of (29) and (20): two rows affine in Q, stacked.
+
+        maximise gamma  subject to  || [gamma W_A (1 - Q); W_B Q + c] ||_inf < 1.
+
+    (29) is the case W_A = W_C, W_B = W_TD, c = 0 (:class:`InnerLoopProblem`).  The
+    closed-loop problem (20) has W_A = W_SD / (1 + L), W_B = W_T / (1 + L) and the
+    constant row part c = W_T T0, since W_T (L + Q) / (1 + L) = W_T T0 + W_T S0 Q
+    (:class:`qconvex.closed_loop_problem.ClosedLoopRows`).  Every evaluator and
+    gridded method of the library reads a problem through this interface only.
+
+    Subclasses provide the validated weights ``performance`` (W_A), ``robustness``
+    (W_B) and ``robustness_offset`` (c, or None; it must be proper), and may set
+    ``ROW_LABELS``, ``WEIGHT_LABELS`` and ``EQUATION``, the names used in messages.
+    """
+
+    #: Names of the rows A and B, and of the weights W_A and W_B, in messages.
+    ROW_LABELS: ClassVar[tuple[str, str]] = ("W_C (1 - Q)", "W_TD Q")
+    WEIGHT_LABELS: ClassVar[tuple[str, str]] = ("W_C", "W_TD")
+    #: The paper's equation the problem is.
+    EQUATION: ClassVar[str] = "(29)"
+
+    performance: Weight
+    robustness: Weight
+
+    @property
+    def robustness_offset(self) -> Weight | None:
+        """c, the constant part of the robustness row W_B Q + c (None: c = 0)."""
+        return None
+
+    def _weights(self) -> tuple[Weight, ...]:
+        offset = self.robustness_offset
+        return (self.performance, self.robustness) + (() if offset is None else (offset,))
+
+    @property
+    def is_frequency_data(self) -> bool:
+        """True when a weight is frequency-response data (no continuous check)."""
+        return any(weight.is_frequency_data for weight in self._weights())
+
+    def data_frequencies(self) -> NDArray[np.float64] | None:
+        """The common frequencies of frequency-data weights, or None if rational.
+
+        Raises
+        ------
+        ValueError
+            If the data weights are given on different frequency grids.
+        """
+        grids = [w.frequencies for w in self._weights() if w.is_frequency_data]
+        if not grids:
+            return None
+        for other in grids[1:]:
+            if other.shape != grids[0].shape or not np.allclose(grids[0], other, rtol=1e-12, atol=0):
+                raise ValueError(
+                    f"the weights of {self.ROW_LABELS[0]} and {self.ROW_LABELS[1]} are "
+                    "frequency data on different grids; resample them on one set of "
+                    "frequencies"
+                )
+        return grids[0].copy()
+
+    def characteristic_frequencies(self) -> NDArray[np.float64]:
+        """Sorted frequencies (rad/s) that set the problem's scale.
+
+        The nonzero pole and zero magnitudes of the weights and the frequencies
+        where each weight crosses 0 dB; for frequency data, the data's range.
+        """
+        values: list[float] = []
+        for weight in self._weights():
+            values.extend(weight.corner_frequencies.tolist())
+            if not weight.is_frequency_data:
+                values.extend(_unit_crossings(weight))
+        result = np.unique(np.asarray(values, dtype=float))
+        return result[np.isfinite(result) & (result > 0)]
+
+    def frequency_band(self, decades: float = 2.0) -> tuple[float, float]:
+        """A band covering the characteristic frequencies with ``decades`` of margin.
+
+        Parameters
+        ----------
+        decades : float, optional
+            Margin on each side, in decades.
+
+        Notes
+        -----
+        For a problem without any characteristic frequency (constant weights), the
+        band is centred on 1 rad/s.
+        """
+        corners = self.characteristic_frequencies()
+        if corners.size == 0:
+            return 10.0 ** (-decades), 10.0**decades
+        return float(corners[0] * 10.0 ** (-decades)), float(corners[-1] * 10.0**decades)
+
+    def robustness_at_zero(self) -> float | None:
+        """|B(j0)| = |W_B(j0) + c(j0)| (Q(0) = 1 for every Q of (2)).
+
+        For frequency data, the value at the lowest data frequency with Q = 1.
+        """
+        values = []
+        for weight in (self.robustness, self.robustness_offset):
+            if weight is None:
+                continue
+            if weight.is_frequency_data:
+                values.append(complex(weight.values[0]))
+            else:
+                values.append(complex(weight.response(np.array([0.0]))[0]))
+        return float(abs(sum(values)))
+
+
 @dataclass(frozen=True)
-class InnerLoopProblem:
+class InnerLoopProblem(StackedProblem):
     """Problem (29): the performance weight W_C and the robustness weight W_TD.
 
     Parameters
@@ -79,65 +192,6 @@ class InnerLoopProblem:
         object.__setattr__(self, "performance", performance)
         object.__setattr__(self, "robustness", robustness)
 
-    @property
-    def is_frequency_data(self) -> bool:
-        """True when either weight is frequency-response data (no continuous check)."""
-        return self.performance.is_frequency_data or self.robustness.is_frequency_data
-
-    def data_frequencies(self) -> NDArray[np.float64] | None:
-        """The common frequencies of frequency-data weights, or None if rational.
-
-        Raises
-        ------
-        InvalidStructureError
-            Never; see :meth:`check_structure` for structural problems.
-        ValueError
-            If both weights are data on different frequency grids.
-        """
-        grids = [w.frequencies for w in (self.performance, self.robustness) if w.is_frequency_data]
-        if not grids:
-            return None
-        if len(grids) == 2 and (grids[0].shape != grids[1].shape
-                                or not np.allclose(grids[0], grids[1], rtol=1e-12, atol=0)):
-            raise ValueError(
-                "W_C and W_TD are frequency data on different grids; resample them on "
-                "one set of frequencies"
-            )
-        return grids[0].copy()
-
-    def characteristic_frequencies(self) -> NDArray[np.float64]:
-        """Sorted frequencies (rad/s) that set the problem's scale.
-
-        The nonzero pole and zero magnitudes of both weights and the frequencies
-        where each weight crosses 0 dB; for frequency data, the data's range.
-        """
-        values: list[float] = []
-        for weight in (self.performance, self.robustness):
-            values.extend(weight.corner_frequencies.tolist())
-            if not weight.is_frequency_data:
-                values.extend(_unit_crossings(weight))
-        result = np.unique(np.asarray(values, dtype=float))
-        return result[np.isfinite(result) & (result > 0)]
-
-    def frequency_band(self, decades: float = 2.0) -> tuple[float, float]:
-        """A band covering the characteristic frequencies with ``decades`` of margin.
-
-        Parameters
-        ----------
-        decades : float, optional
-            Margin below the lowest and above the highest characteristic frequency.
-
-        Returns
-        -------
-        tuple of float
-            (low, high) in rad/s.  For a problem without any characteristic
-            frequency (constant weights), the band is centred on 1 rad/s.
-        """
-        corners = self.characteristic_frequencies()
-        if corners.size == 0:
-            return 10.0 ** (-decades), 10.0**decades
-        return float(corners[0] * 10.0 ** (-decades)), float(corners[-1] * 10.0**decades)
-
     def check_structure(self, structure: Structure) -> None:
         """Check that (29) is well posed for a structure, before any design.
 
@@ -177,13 +231,6 @@ class InnerLoopProblem:
                 "so ||W_TD Q||_inf < 1 is impossible.  Lower the robustness weight at "
                 "low frequency below 1"
             )
-
-    def robustness_at_zero(self) -> float | None:
-        """|W_TD(j0)| for a rational weight (lowest data frequency for data)."""
-        weight = self.robustness
-        if weight.is_frequency_data:
-            return float(abs(weight.values[0]))
-        return float(abs(weight.response(np.array([0.0]))[0]))
 
 
 def _unit_crossings(weight: Weight) -> list[float]:

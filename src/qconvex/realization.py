@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import polynomial
 
-__all__ = ["Realization", "companion", "zpk_cascade", "series", "stack_outputs"]
+__all__ = ["Realization", "companion", "zpk_cascade", "series", "parallel", "stack_outputs"]
 
 
 @dataclass(frozen=True)
@@ -239,6 +239,28 @@ def series(blocks: Sequence[Realization]) -> Realization:
         d = block.d @ result.d
         result = Realization(a, b, c, d)
     return result
+
+
+def parallel(first: Realization, second: Realization) -> Realization:
+    """Realisation of the sum G_1 + G_2 of two SISO systems (block-diagonal states).
+
+    Parameters
+    ----------
+    first, second : Realization
+        SISO realisations in the same variable.
+
+    Returns
+    -------
+    Realization
+        A = diag(A_1, A_2), B = [B_1; B_2], C = [C_1, C_2], D = D_1 + D_2.
+    """
+    n1, n2 = first.n_states, second.n_states
+    a = np.zeros((n1 + n2, n1 + n2))
+    a[:n1, :n1] = first.a
+    a[n1:, n1:] = second.a
+    b = np.vstack([first.b, second.b])
+    c = np.hstack([first.c, second.c])
+    return Realization(a, b, c, first.d + second.d)
 
 
 def stack_outputs(rows: Sequence[Realization]) -> Realization:

@@ -37,7 +37,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..evaluation import Evaluation, evaluate
 from ..grids import frequency_grid, validate_grid
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..qfilter import FilterCoefficients
 from ..results import Status
 from .frequency_data import AffineRows, affine_rows, apply_step
@@ -142,7 +142,7 @@ class FixedPoleResult:
     outcomes: tuple[str, ...] = ()
 
 
-def base_grid(problem: InnerLoopProblem, settings: FixedPoleSettings,
+def base_grid(problem: StackedProblem, settings: FixedPoleSettings,
               poles: ArrayLike = ()) -> NDArray[np.float64]:
     """The base grid: the data frequencies, the user's grid, or a log grid with the poles."""
     data = problem.data_frequencies()
@@ -154,7 +154,7 @@ def base_grid(problem: InnerLoopProblem, settings: FixedPoleSettings,
     return frequency_grid(problem, settings.grid_points, settings.grid_decades, include=magnitudes)
 
 
-def continuous_gamma(problem: InnerLoopProblem, coefficients: FilterCoefficients,
+def continuous_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
                      formulation: str) -> tuple[float, list[float], Evaluation]:
     """The verified gamma of a formulation and the frequencies that bind it."""
     evaluation = evaluate(problem, coefficients)
@@ -182,7 +182,7 @@ def _local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> 
     return minima[order][:limit]
 
 
-def _window_minima(problem: InnerLoopProblem, current: ScaledFilter, grid: NDArray,
+def _window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
                    centres: NDArray[np.int64], formulation: str) -> tuple[NDArray, NDArray]:
     """Minima of the ratio on fine windows around the given base-grid indices."""
     low = grid[np.maximum(centres - 1, 0)]
@@ -197,7 +197,7 @@ def _window_minima(problem: InnerLoopProblem, current: ScaledFilter, grid: NDArr
 
 
 def design_fixed_poles(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     denominator: ScaledFilter,
     settings: FixedPoleSettings,
     deadline: Deadline,
@@ -208,7 +208,7 @@ def design_fixed_poles(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
         W_C and W_TD.
     denominator : ScaledFilter
         The fixed denominator N (its free numerator is ignored).

@@ -30,6 +30,14 @@ uses Re(rho) <= |rho| (Karimi-Galdos style; see :mod:`.poles`).  A fixed-pole ma
 the special case with rho = 1.
 
 :class:`AffineRows` holds u, v and rho as constant parts plus complex matrices.
+
+**A constant row part.**  For a :class:`qconvex.problem.StackedProblem` whose second
+row is W_B Q + c (the closed-loop problem (20): W_B = W_T / (1 + L), c = W_T T0, and
+W_A = W_SD / (1 + L) in place of W_C), the robustness row is v + c for fixed poles
+and, in the pole update, (W_B M' + c N') / N'_k = v + c rho: c enters the constant
+part and, multiplied by dN' / N'_k, the denominator columns.  Both rows stay affine,
+so (20) on a grid is a second-order cone program like (29), without the triangle
+inequality (22).
 """
 
 from __future__ import annotations
@@ -40,7 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import polynomial
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from .parametrization import ScaledFilter, orthonormal_transform
 
 __all__ = ["AffineRows", "affine_rows", "FORMULATIONS"]
@@ -144,7 +152,7 @@ class AffineRows:
 
 
 def affine_rows(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     current: ScaledFilter,
     omega: ArrayLike,
     free_denominator: bool = False,
@@ -153,8 +161,10 @@ def affine_rows(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        W_C and W_TD (frequency-data weights: ``omega`` must be data frequencies).
+    problem : StackedProblem
+        W_C and W_TD of (29), or the rows of another stacked problem (with a
+        constant part c of the robustness row); for frequency-data weights
+        ``omega`` must be data frequencies.
     current : ScaledFilter
         The fixed (or linearisation) denominator N'_k and free numerator G'_k.
     omega : array_like
@@ -184,8 +194,12 @@ def affine_rows(
     a_hi = polynomial.evaluate(den[q + 1:], x)
     a_lo = polynomial.evaluate(den[: q + 1], x)
     xq = x ** (q + 1)
+    offset = problem.robustness_offset
+    offset_values = None if offset is None else offset.response(omega)
     u0 = performance_weight * (a_hi - numerator_free) / nk
     v0 = robustness_weight * (a_lo + xq * numerator_free) / nk
+    if offset_values is not None:
+        v0 = v0 + offset_values
     powers_g = x[:, None] ** np.arange(p)[None, :]
     u_g = -performance_weight[:, None] * powers_g / nk[:, None]
     v_g = robustness_weight[:, None] * xq[:, None] * powers_g / nk[:, None]
@@ -200,6 +214,8 @@ def affine_rows(
         / nk[:, None]
     v_n[:, ~high] = robustness_weight[:, None] * powers_n[:, ~high] / nk[:, None]
     rho_n = powers_n / nk[:, None]
+    if offset_values is not None:
+        v_n = v_n + offset_values[:, None] * rho_n  # c N' / N'_k = c rho
     return AffineRows(
         omega, u0, np.hstack([u_n, u_g]), v0, np.hstack([v_n, v_g]),
         np.hstack([rho_n, np.zeros((omega.size, p), dtype=complex)]),

@@ -47,7 +47,7 @@ from numpy.typing import NDArray
 
 from ..errors import InvalidWeightError
 from ..evaluation import evaluate
-from ..problem import InnerLoopProblem
+from ..problem import InnerLoopProblem, StackedProblem
 from ..realization import Realization, companion, series, stack_outputs
 from ..weights import RationalWeight
 from .frequency_data import apply_step
@@ -117,7 +117,7 @@ def _binomial(power: int) -> NDArray[np.float64]:
     return np.array([comb(power, i) for i in range(power + 1)], dtype=float)
 
 
-def affine_realization(problem: InnerLoopProblem, denominator: ScaledFilter,
+def affine_realization(problem: StackedProblem, denominator: ScaledFilter,
                        transform: NDArray[np.float64]) -> AffineRealization:
     """The affine realisation of the module notes, in coordinates y (z = transform @ y).
 
@@ -125,7 +125,16 @@ def affine_realization(problem: InnerLoopProblem, denominator: ScaledFilter,
     ------
     InvalidWeightError
         If a weight is frequency-response data (the LMI needs rational weights).
+    ValueError
+        If the robustness row has a constant part c (the closed-loop rows of (20)):
+        this realisation covers W_B Q only.
     """
+    if problem.robustness_offset is not None:
+        raise ValueError(
+            "the LMI realisation covers rows W_A (1 - Q) and W_B Q without a constant part; "
+            "solve the closed-loop problem (20) directly with method='socp', or through "
+            "(29) with derived weights"
+        )
     for weight, role in ((problem.performance, "W_C"), (problem.robustness, "W_TD")):
         if not isinstance(weight, RationalWeight):
             raise InvalidWeightError(

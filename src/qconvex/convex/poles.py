@@ -47,7 +47,7 @@ from .. import polynomial
 from ..errors import InvalidStructureError
 from ..families import FAMILIES, family_denominator
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..results import Status
 from ..structure import Structure
 from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
@@ -149,7 +149,7 @@ class BandwidthSearch:
 
 
 def bandwidth_search(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     structure: Structure,
     family: str,
     settings: FixedPoleSettings,
@@ -271,7 +271,7 @@ def _stability_grid(frequencies: NDArray, poles: NDArray) -> NDArray[np.float64]
                                      magnitudes]))
 
 
-def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: NDArray,
+def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: NDArray,
                  settings: FixedPoleSettings, search: GammaSearchSettings, trust_radius: float,
                  deadline: Deadline) -> tuple[ScaledFilter | None, int]:
     """One convex-concave step about ``current``; returns the new filter and solves."""
@@ -315,7 +315,7 @@ def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: 
 NEAR_ACTIVE_FACTOR = 2.0
 
 
-def _near_active(problem: InnerLoopProblem, result: FixedPoleResult) -> NDArray[np.float64]:
+def _near_active(problem: StackedProblem, result: FixedPoleResult) -> NDArray[np.float64]:
     """The frequencies of ``result.active_grid`` that are near-binding for its filter."""
     omega = result.active_grid
     rows = affine_rows(problem, result.filter, omega)
@@ -324,7 +324,7 @@ def _near_active(problem: InnerLoopProblem, result: FixedPoleResult) -> NDArray[
     return omega[keep]
 
 
-def _checked_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: NDArray,
+def _checked_step(problem: StackedProblem, current: ScaledFilter, frequencies: NDArray,
                   settings: FixedPoleSettings, trust_radius: float,
                   deadline: Deadline) -> tuple[ScaledFilter | None, NDArray, int]:
     """A convex-concave step whose result holds on the base grid (cutting planes)."""
@@ -355,7 +355,7 @@ def _checked_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies:
 
 
 def update_poles(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     start: FixedPoleResult,
     settings: FixedPoleSettings,
     deadline: Deadline,
@@ -367,7 +367,7 @@ def update_poles(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
         The weights.
     start : FixedPoleResult
         A certified design (its filter is the first linearisation point).

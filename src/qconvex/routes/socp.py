@@ -28,7 +28,7 @@ import numpy as np
 from ..errors import InfeasibleError, SolverError, TimeLimitError
 from ..families import FAMILIES, family_denominator
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..results import GammaBracket, RouteDetails, Status
 from ..structure import Structure
 from ..convex.certificate import FixedPoleResult, FixedPoleSettings, design_fixed_poles
@@ -287,7 +287,7 @@ class ConvexRouteOptions(Route):
         return DEFAULT_POLE_UPDATES if self.poles is None and self.denominator is None else 0
 
 
-def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structure: Structure,
+def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
                  deadline: Deadline) -> PoleChoice:
     """Fix or search the denominator and return the certified SOCP design at it.
 
@@ -405,8 +405,12 @@ class SocpRoute(ConvexRouteOptions):
 
     name: ClassVar[str] = "socp"
 
-    def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
-        """Choose or fix the poles, solve and certify; see the module docstring."""
+    def solve(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
+        """Choose or fix the poles, solve and certify; see the module docstring.
+
+        ``problem`` is (29) or any other stacked problem (the closed-loop rows of
+        (20) are solved directly this way).
+        """
         choice = choose_poles(self, problem, structure, deadline)
         result = choice.result
         note = "" if result.certified else (
