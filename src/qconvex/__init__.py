@@ -14,6 +14,12 @@ loop_stability, loop_sensitivity (18), loop_complementary_sensitivity (13),
 loop_frequency_response, loop_peaks, robust_stability_norm (16), inner_loop_bound
 E(w) (23), check_robustness_weight (23), check_performance_weight (27); and the
 time-domain simulation of the loop (:mod:`qconvex.simulation`).
+
+Weights of (23) and (27) from the outer loop (:mod:`qconvex.weight_fitting`):
+bound_data (frequency data for the gridded methods), robustness_weight_from_bound
+and performance_weight_from_sensitivity (stable minimum-phase rational fits,
+certified on continuous frequency by :mod:`qconvex.magnitude_bounds`),
+certify_robustness_weight, certify_performance_weight, fit_upper_bound.
 """
 
 from .closed_loop import (
@@ -48,6 +54,7 @@ from .errors import (
 from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
 from .hinf import HinfLimit, hinf_limit
+from .magnitude_bounds import MagnitudeCertificate
 from .problem import InnerLoopProblem
 from .qfilter import FilterCoefficients, make_q_filter
 from .results import Design, GammaBracket, SolverStatistics, Status
@@ -60,6 +67,16 @@ from .simulation import (
     simulate_step_disturbance,
 )
 from .structure import Structure
+from .weight_fitting import (
+    BoundData,
+    FittedWeight,
+    bound_data,
+    certify_performance_weight,
+    certify_robustness_weight,
+    fit_upper_bound,
+    performance_weight_from_sensitivity,
+    robustness_weight_from_bound,
+)
 from .weights import frequency_data_weight, integral_weight, makeweight
 
 __version__ = "0.1.0"
@@ -87,6 +104,15 @@ __all__ = [
     "frequency_data_weight",
     "hinf_limit",
     "HinfLimit",
+    "bound_data",
+    "BoundData",
+    "robustness_weight_from_bound",
+    "performance_weight_from_sensitivity",
+    "fit_upper_bound",
+    "FittedWeight",
+    "certify_robustness_weight",
+    "certify_performance_weight",
+    "MagnitudeCertificate",
     "design_from_dict",
     "design_from_json",
     "QconvexError",
