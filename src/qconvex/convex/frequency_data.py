@@ -51,7 +51,7 @@ from .. import polynomial
 from ..problem import StackedProblem
 from .parametrization import ScaledFilter, orthonormal_transform
 
-__all__ = ["AffineRows", "affine_rows", "FORMULATIONS"]
+__all__ = ["AffineRows", "affine_rows", "denominator_rows", "apply_step", "FORMULATIONS"]
 
 #: The two cone formulations: one stacked cone per frequency, or two separate ones.
 FORMULATIONS = ("stacked", "separate")
@@ -220,6 +220,29 @@ def affine_rows(
         omega, u0, np.hstack([u_n, u_g]), v0, np.hstack([v_n, v_g]),
         np.hstack([rho_n, np.zeros((omega.size, p), dtype=complex)]),
     )
+
+
+def denominator_rows(current: ScaledFilter, omega: ArrayLike) -> NDArray[np.complex128]:
+    """The pole-update columns of rho = N' / N'_k at ``omega``, shape (J, p + n).
+
+    The same matrix as ``affine_rows(..., free_denominator=True).denominator_matrix``
+    (d rho / d a'_i = x^i / N'_k for i = 1..n, zero for the numerator), without the
+    weights: it is evaluated where the weights may be unknown (the stability grid of
+    a pole update for frequency-data weights).
+
+    Parameters
+    ----------
+    current : ScaledFilter
+        The linearisation point N'_k.
+    omega : array_like
+        Frequencies in rad/s.
+    """
+    omega = np.asarray(omega, dtype=float)
+    x = 1j * omega / current.frequency_scale
+    n, p = current.structure.order, current.structure.free_coefficients
+    nk = polynomial.evaluate(current.denominator, x)
+    rho_n = x[:, None] ** np.arange(1, n + 1)[None, :] / nk[:, None]
+    return np.hstack([rho_n, np.zeros((omega.size, p), dtype=complex)])
 
 
 def apply_step(current: ScaledFilter, z: ArrayLike, free_denominator: bool) -> ScaledFilter:

@@ -52,7 +52,7 @@ from ..results import Status
 from ..structure import Structure
 from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
                           design_fixed_poles)
-from .frequency_data import affine_rows, apply_step
+from .frequency_data import affine_rows, apply_step, denominator_rows
 from .gamma_search import GammaSearchSettings, search_gamma
 from .parametrization import ScaledFilter
 from .socp import solve_peak
@@ -291,8 +291,8 @@ def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: ND
 
     start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), formulation)
     stability = _stability_grid(frequencies, current.poles())
-    stability_rows = (affine_rows(problem, current, stability, free_denominator=True)
-                      .denominator_matrix @ transform).real
+    # rho only: the weights need not be known on the stability grid (frequency data)
+    stability_rows = (denominator_rows(current, stability) @ transform).real
     result = search_gamma(
         lambda g: solve_peak(rows_t, g, settings.solver, formulation, trust_radius=trust_radius,
                              leading_row=leading, time_limit=deadline.remaining(),
