@@ -1,0 +1,304 @@
+"""Designing Q for the closed-loop problem (20): directly, or through (29) as the paper does.
+
+``qconvex.design(closed_loop_problem, structure, method=..., **options)`` lands here
+(:func:`qconvex.design` dispatches on the problem's type).  Two formulations:
+
+* ``formulation="direct"`` (the default of ``method="socp"``): (20) itself.  On a
+  frequency grid both rows of (20), W_SD (1 - Q) / (1 + L) and
+  W_T T0 + W_T S0 Q, are affine in the free coefficients of Q, so the gridded
+  problem is a second-order cone program like (29) and needs neither the triangle
+  inequality (22) nor the weights (23), (27).  The SOCP route (gamma search,
+  continuous-frequency certificate, bandwidth search, pole updates) runs unchanged
+  on the rows of :class:`qconvex.closed_loop_problem.ClosedLoopRows`
+  (:mod:`qconvex.routes.closed_loop_socp`).
+* ``formulation="sufficient"`` (the only one of the other methods, e.g.
+  ``method="hinf"``): the paper's route.  W_TD and W_C satisfying (23) and (27) are
+  derived (:func:`qconvex.derived_weights.derive_weights`: certified rational fits,
+  or bound data for the gridded methods), problem (29) is designed with the
+  method, and the result is evaluated on (20).
+
+Whatever the route, the returned :class:`ClosedLoopDesign` carries the verified gamma
+of (20) and ||W_T T||_inf of (16) (:func:`qconvex.closed_loop_problem.evaluate_closed_loop`),
+and for the sufficient route also the (29) design (with its own verified gamma on
+the derived weights) and the derived weights, so that the conservatism of (29) can
+be measured: gamma of (20) of the sufficient design against the direct design.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import control
+
+from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem, evaluate_closed_loop
+from .derived_weights import DerivedWeights
+from .errors import InfeasibleError, InvalidWeightError
+from .qfilter import FilterCoefficients, as_filter_coefficients
+from .results import Design, GammaBracket, RouteDetails, SolverStatistics, Status
+from .routes.closed_loop_socp import DIRECT_METHODS, solve_direct
+from .structure import Structure
+
+__all__ = ["ClosedLoopDesign", "design_closed_loop", "FORMULATIONS", "RATIONAL_WEIGHT_METHODS"]
+
+#: ``formulation=`` values for a closed-loop problem.
+FORMULATIONS = ("direct", "sufficient")
+#: Methods that need rational derived weights (no frequency data).
+RATIONAL_WEIGHT_METHODS = ("hinf", "lmi")
+
+
+@dataclass(frozen=True, repr=False)
+class ClosedLoopDesign:
+    """A Q-filter designed for the closed-loop problem (20), with its verified figures.
+
+    Attributes
+    ----------
+    method : str
+        The route (``"socp"``, ``"hinf"``, ``"binomial"``, ...).
+    formulation : str
+        ``"direct"`` ((20) solved as it is) or ``"sufficient"`` (through (29) with
+        derived weights).
+    structure : Structure
+        The requested Omega(n, k, q).
+    q_filter : control.TransferFunction
+        Q = M / N with the exact structure.
+    evaluation : ClosedLoopEvaluation
+        The independent evaluation on (20) and (16).
+    statistics : SolverStatistics
+        Time (weight derivation included for the sufficient route), solves, status.
+    bracket : GammaBracket
+        Lower: the verified gamma of (20); upper: a bound on the route's optimum of
+        (20) (the direct route with fixed poles), else None.
+    claimed_gamma : float or None
+        The direct route's gridded gamma of (20) before verification (None for the
+        sufficient route: its own figures are in ``inner_design``).
+    details : RouteDetails
+        The route's record (for the sufficient route, that of the (29) design).
+    problem : ClosedLoopProblem
+        The problem it was designed for.
+    inner_design : Design or None
+        The (29) design on the derived weights (sufficient route), with its verified
+        gamma of (29) (``inner_design.gamma``).
+    derived_weights : DerivedWeights or None
+        The W_TD, W_C used by the sufficient route and how they were obtained.
+    """
+
+    method: str
+    formulation: str
+    structure: Structure
+    q_filter: control.TransferFunction
+    evaluation: ClosedLoopEvaluation
+    statistics: SolverStatistics
+    bracket: GammaBracket
+    claimed_gamma: float | None
+    details: RouteDetails
+    problem: ClosedLoopProblem = field(compare=False)
+    inner_design: Design | None = None
+    derived_weights: DerivedWeights | None = field(default=None, compare=False)
+
+    @property
+    def gamma(self) -> float:
+        """The verified gamma of (20)."""
+        return self.evaluation.gamma
+
+    @property
+    def robust_stability_norm(self) -> float:
+        """||W_T T||_inf of (16) (< 1: robustly stable)."""
+        return self.evaluation.robust_stability_norm
+
+    @property
+    def inner_gamma(self) -> float | None:
+        """The verified gamma of (29) on the derived weights (sufficient route), else None."""
+        return None if self.inner_design is None else self.inner_design.gamma
+
+    @property
+    def status(self) -> Status:
+        """The search status."""
+        return self.statistics.status
+
+    @property
+    def coefficients(self) -> FilterCoefficients:
+        """Ascending numerator and denominator coefficients of Q."""
+        return as_filter_coefficients(self.q_filter)
+
+    def summary(self) -> str:
+        """A short table: method, formulation, verified gamma of (20), (16), (29) figures."""
+        claimed = "-" if self.claimed_gamma is None else f"{self.claimed_gamma:.6g}"
+        rows = [
+            ("method", f"{self.method} ({self.formulation})"),
+            ("structure", str(self.structure)),
+            ("gamma of (20) (verified)", f"{self.gamma:.6g}"),
+            ("||W_T T||_inf (16)", f"{self.robust_stability_norm:.6g}"),
+            ("||W_SD S||_inf (19)", f"{self.evaluation.sensitivity_norm:.6g}"),
+            ("gamma (claimed by solver)", claimed),
+            ("bracket", str(self.bracket)),
+        ]
+        if self.inner_design is not None:
+            rows.append(("gamma of (29) (verified)", f"{self.inner_design.gamma:.6g}"))
+            rows.append(("||W_TD Q||_inf (25)", f"{self.inner_design.robustness_norm:.6g}"))
+        if self.derived_weights is not None:
+            rows.append(("derived weights", self.derived_weights.description))
+        rows += [
+            ("status", self.statistics.status.value),
+            ("time", f"{self.statistics.wall_time:.3g} s"),
+            ("solves / iterations", f"{self.statistics.n_solves} / {self.statistics.n_iterations}"),
+        ]
+        if self.evaluation.message:
+            rows.append(("note", self.evaluation.message))
+        if self.statistics.message:
+            rows.append(("message", self.statistics.message))
+        width = max(len(name) for name, _ in rows)
+        return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
+
+    def __repr__(self) -> str:
+        return (f"ClosedLoopDesign(method={self.method!r}, formulation={self.formulation!r}, "
+                f"structure={self.structure}, gamma={self.gamma:.6g})")
+
+    def __str__(self) -> str:
+        return self.summary()
+
+
+def design_closed_loop(
+    problem: ClosedLoopProblem,
+    structure: Structure,
+    method: str,
+    *,
+    formulation: str | None = None,
+    weights: DerivedWeights | Mapping[str, Any] | None = None,
+    **options: object,
+) -> ClosedLoopDesign:
+    """Design Q for the closed-loop problem (20) with a method, and verify it on (20).
+
+    Parameters
+    ----------
+    problem : ClosedLoopProblem
+        Pn, C, W_T (15) and W_SD (19).
+    structure : Structure
+        Omega(n, k, q).
+    method : str
+        A method of :func:`qconvex.available_methods`.
+    formulation : {"direct", "sufficient"}, optional
+        Default "direct" for ``method="socp"`` (the only direct method), "sufficient"
+        otherwise.
+    weights : DerivedWeights or mapping, optional
+        For the sufficient route: derived weights already computed
+        (:meth:`ClosedLoopProblem.derive_weights`), or the keyword arguments of
+        :func:`qconvex.derived_weights.derive_weights` (``kind``, ``margin``, orders).
+        Default: certified rational fits for a rational problem, bound data for a
+        frequency-data problem.
+    **options
+        The route's options (as for (29); the SOCP keeps its "stacked" cone form,
+        which is (20) itself in the direct route).
+
+    Returns
+    -------
+    ClosedLoopDesign
+        ``gamma`` is the verified gamma of (20).
+
+    Raises
+    ------
+    ValueError
+        For an unknown formulation, ``formulation="direct"`` with a method other than
+        "socp", or ``weights`` given to the direct route.
+    InvalidWeightError
+        If the method needs rational weights (``"hinf"``, ``"lmi"``) and the derived
+        weights are frequency data (the problem is frequency-response data: fit
+        rational weights with ``problem.derive_weights(kind="rational")``).
+    InvalidStructureError, InfeasibleError, SolverError, TimeLimitError
+        As :func:`qconvex.design`; InfeasibleError also when the direct route's filter
+        fails the verification of (20).
+
+    Notes
+    -----
+    The sufficient route returns its design even when the (29)-optimal filter does
+    not satisfy (20) (``gamma`` 0, with the reason in ``evaluation.message``): the
+    point of the comparison is to measure the conservatism of (29).
+    """
+    from .design import ROUTES, available_methods
+
+    if method not in ROUTES:
+        raise ValueError(f"unknown method {method!r}; choose one of {available_methods()}")
+    if formulation is None:
+        formulation = "direct" if method in DIRECT_METHODS else "sufficient"
+    if formulation not in FORMULATIONS:
+        raise ValueError(
+            f"formulation must be one of {FORMULATIONS} for a closed-loop problem, got "
+            f"{formulation!r} (the SOCP's cone form is always 'stacked' here)"
+        )
+    if formulation == "direct":
+        if method not in DIRECT_METHODS:
+            raise ValueError(
+                f"only method='socp' solves (20) directly (both rows are affine in Q on a "
+                f"grid); method {method!r} goes through (29): use formulation='sufficient'"
+            )
+        if weights is not None:
+            raise ValueError("weights are for formulation='sufficient'; the direct route "
+                             "solves (20) without derived weights")
+        return _design_direct(problem, structure, method, options)
+    return _design_sufficient(problem, structure, method, weights, options)
+
+
+def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str,
+                   options: Mapping[str, object]) -> ClosedLoopDesign:
+    outcome, statistics = solve_direct(problem, structure, method, options)
+    evaluation = evaluate_closed_loop(problem, outcome.filter)
+    if not evaluation.feasible:
+        raise InfeasibleError(
+            f"method {method!r} returned a filter that fails the verification of (20): "
+            f"{evaluation.message}",
+            bracket=GammaBracket(0.0, outcome.upper_bound), status=Status.INFEASIBLE,
+            statistics=statistics,
+        )
+    return ClosedLoopDesign(
+        method=method, formulation="direct", structure=structure,
+        q_filter=outcome.filter.to_transfer_function(), evaluation=evaluation,
+        statistics=statistics, bracket=GammaBracket(evaluation.gamma, outcome.upper_bound),
+        claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,
+    )
+
+
+def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method: str,
+                       weights: DerivedWeights | Mapping[str, Any] | None,
+                       options: Mapping[str, object]) -> ClosedLoopDesign:
+    from .design import design
+
+    problem.check_structure(structure)
+    start = time.perf_counter()
+    if isinstance(weights, DerivedWeights):
+        derived = weights
+        derivation_time = 0.0
+    else:
+        settings = dict(weights or {})
+        if method in RATIONAL_WEIGHT_METHODS and problem.is_frequency_data \
+                and settings.get("kind", "data") != "rational":
+            raise InvalidWeightError(
+                f"method {method!r} needs rational weights W_TD, W_C, but this closed-loop "
+                "problem is frequency-response data: fit rational weights first with "
+                "problem.derive_weights(kind='rational', ...) (a fit that holds at the data "
+                "frequencies only) and pass them as weights=..., or use method='socp', which "
+                "works on the data directly"
+            )
+        derived = problem.derive_weights(**settings)
+        derivation_time = time.perf_counter() - start
+    if method in RATIONAL_WEIGHT_METHODS and derived.problem.is_frequency_data:
+        raise InvalidWeightError(
+            f"method {method!r} needs rational weights W_TD, W_C, but the derived weights are "
+            "frequency data; derive them with kind='rational'"
+        )
+    inner = design(derived.problem, structure, method, **options)
+    evaluation = evaluate_closed_loop(problem, inner.coefficients)
+    statistics = SolverStatistics(
+        wall_time=inner.statistics.wall_time + derivation_time,
+        n_solves=inner.statistics.n_solves, n_iterations=inner.statistics.n_iterations,
+        status=inner.statistics.status,
+        message="; ".join(part for part in (
+            inner.statistics.message,
+            f"weight derivation {derivation_time:.3g} s" if derivation_time else "") if part),
+    )
+    return ClosedLoopDesign(
+        method=method, formulation="sufficient", structure=structure, q_filter=inner.q_filter,
+        evaluation=evaluation, statistics=statistics,
+        bracket=GammaBracket(evaluation.gamma, None), claimed_gamma=None,
+        details=inner.details, problem=problem, inner_design=inner, derived_weights=derived,
+    )

@@ -1,0 +1,267 @@
+"""From (20) to (29): the inner-loop weights W_TD and W_C of a closed-loop problem.
+
+Section 2.3 replaces the closed-loop problem (20) by the inner-loop problem (29) with
+two weights that satisfy, strictly and at every frequency,
+
+    (23)  |W_TD^-1(jw)| < E(w) = |W_T^-1(jw) (1 + L(jw))| - |L(jw)|,
+    (27)  |W_SD(jw) / (1 + L(jw))| < |W_C(jw)|.
+
+Then every Q with ||W_TD Q||_inf < 1 (25) satisfies (16) (through the triangle
+inequality (22)), and gamma ||W_C (1 - Q)||_inf < 1 (28) implies (19).
+
+Two kinds of derived weights (:func:`derive_weights`):
+
+* ``kind="rational"``: stable, minimum-phase rational weights of a chosen order,
+  fitted from above to (1 + margin) / E and (1 + margin) |W_SD / (1 + L)| and
+  *certified* on continuous frequency against the true E(w) and |W_SD S0| by
+  :mod:`qconvex.weight_fitting` (a fit that violated the inequality between grid
+  points is refined or raised, never returned).  The H-infinity route needs them.
+  For a frequency-data problem the fit (:func:`qconvex.weight_fitting.fit_upper_bound`)
+  holds at the data frequencies only, and the record says so.
+* ``kind="data"``: the bounds themselves on a grid, as zero-phase frequency-data
+  weights, |W_TD| = (1 + margin) / E and |W_C| = (1 + margin) |W_SD S0|; the gridded
+  methods (``method="socp"``) use them directly (no fit, no fitting error, but (29)
+  is then only defined at the grid frequencies).
+
+E is evaluated as (1 - |W_T T0|) / |W_T S0| from the exact factors of the closed-loop
+rows (:class:`qconvex.closed_loop_problem.ClosedLoopRows`), so the integrators of L
+and W_SD cancel analytically and nothing is lost where |L| is large.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import weight_fitting
+from .closed_loop_problem import ClosedLoopProblem
+from .errors import InfeasibleError
+from .grids import frequency_grid
+from .problem import InnerLoopProblem
+from .weight_fitting import FittedWeight
+from .weights import validate_frequencies
+
+__all__ = ["DerivedWeights", "derive_weights", "KINDS", "DEFAULT_MARGIN",
+           "DEFAULT_ROBUSTNESS_ORDER", "DEFAULT_PERFORMANCE_ORDER", "DEFAULT_DATA_POINTS"]
+
+#: The kinds of derived weights.
+KINDS = ("rational", "data")
+#: Default relative margin of (23) and (27) (the weight-fitting module's).
+DEFAULT_MARGIN = weight_fitting.DEFAULT_MARGIN
+#: Default number of poles of the fitted W_TD.
+DEFAULT_ROBUSTNESS_ORDER = 4
+#: Default number of poles of the fitted W_C besides its integrators (0: W_C = c W_SD
+#: for an integral W_SD, the paper's choice).
+DEFAULT_PERFORMANCE_ORDER = 0
+#: Default size of the grid of ``kind="data"`` weights for a rational problem.
+DEFAULT_DATA_POINTS = 1000
+#: Margin (decades) of that grid beyond the problem's characteristic frequencies.
+DEFAULT_DATA_DECADES = 3.0
+
+
+@dataclass(frozen=True, repr=False)
+class DerivedWeights:
+    """The weights of (29) derived from a closed-loop problem, and how.
+
+    Attributes
+    ----------
+    kind : str
+        "rational" (fitted) or "data" (bounds on a grid).
+    problem : InnerLoopProblem
+        Problem (29) with W_C and W_TD.
+    margin : float
+        Relative margin: |W_TD| E >= 1 + margin and |W_C| >= (1 + margin) |W_SD S0|.
+    robustness_fit, performance_fit : FittedWeight or None
+        The fits and their certificates (kind "rational").
+    frequencies : ndarray or None
+        The grid of the data weights (kind "data").
+    certified : bool
+        True when (23) and (27) are proven on continuous frequency (rational fits of
+        a rational problem); False for data weights and for fits to data.
+    wall_time : float
+        Seconds spent deriving them.
+    """
+
+    kind: str
+    problem: InnerLoopProblem
+    margin: float
+    robustness_fit: FittedWeight | None
+    performance_fit: FittedWeight | None
+    frequencies: NDArray[np.float64] | None
+    certified: bool
+    wall_time: float
+
+    @property
+    def description(self) -> str:
+        """One line: kind, orders, margin and what is guaranteed where."""
+        if self.kind == "data":
+            return (f"bound data on {self.frequencies.size} frequencies, margin {self.margin:g} "
+                    "(holds at those frequencies)")
+        orders = (f"W_TD order {self.robustness_fit.order}, W_C order "
+                  f"{self.performance_fit.order} + {self.performance_fit.integrators} integrators")
+        scope = "certified on continuous frequency" if self.certified else "fit to data"
+        return f"rational fits ({orders}), margin {self.margin:g}, {scope}"
+
+    def __repr__(self) -> str:
+        return f"DerivedWeights(kind={self.kind!r}, certified={self.certified})"
+
+    def __str__(self) -> str:
+        return self.description
+
+
+def derive_weights(
+    problem: ClosedLoopProblem,
+    *,
+    kind: str | None = None,
+    margin: float = DEFAULT_MARGIN,
+    robustness_order: int = DEFAULT_ROBUSTNESS_ORDER,
+    robustness_excess: int = 0,
+    performance_order: int = DEFAULT_PERFORMANCE_ORDER,
+    performance_integrators: int | None = None,
+    frequencies: ArrayLike | None = None,
+    points: int | None = None,
+    time_limit: float | None = weight_fitting.DEFAULT_TIME_LIMIT,
+) -> DerivedWeights:
+    """W_TD and W_C satisfying (23) and (27) strictly, for the route through (29).
+
+    Parameters
+    ----------
+    problem : ClosedLoopProblem
+        Pn, C, W_T and W_SD; its precondition ||W_T T0||_inf < 1 must hold.
+    kind : {"rational", "data"}, optional
+        Default "rational" for a rational problem, "data" for frequency data.
+    margin : float, optional
+        Relative margin of both inequalities.
+    robustness_order, robustness_excess : int, optional
+        Poles of the fitted W_TD, and numerator degree minus poles (an improper W_TD,
+        up to k, is allowed by (29)).
+    performance_order : int, optional
+        Poles of the fitted W_C besides its integrators.
+    performance_integrators : int, optional
+        Exact integrators of a W_C fitted to data (default 0; for a rational problem
+        they are those of W_SD and this must be None).
+    frequencies : array_like, optional
+        The fit grid, or the grid of the data weights; default: the data
+        frequencies of a data problem, else the weight-fitting defaults (rational) or
+        ``DEFAULT_DATA_POINTS`` log-spaced points over the problem's band (data).
+    points : int, optional
+        Size of the default grid.
+    time_limit : float or None, optional
+        Seconds for each fit.
+
+    Returns
+    -------
+    DerivedWeights
+
+    Raises
+    ------
+    InfeasibleError
+        If ||W_T T0||_inf >= 1 (no W_TD satisfies (23)), or a fit cannot be certified
+        (the message of :mod:`qconvex.weight_fitting` says why).
+    ValueError
+        For an unknown kind or inconsistent options.
+    TimeLimitError
+        If a fit ran out of time.
+
+    Notes
+    -----
+    Data weights: |W_TD(jw)| = (1 + margin) |W_T S0| / (1 - |W_T T0|) = (1 + margin) / E
+    and |W_C(jw)| = (1 + margin) |W_SD S0|, zero phase, at every grid frequency.
+
+    Examples
+    --------
+    >>> import control
+    >>> from qconvex import ClosedLoopProblem, integral_weight
+    >>> s = control.tf('s')
+    >>> problem = ClosedLoopProblem(1 / s**2, (20 * s + 100) / (s / 200 + 1),
+    ...                             0.05 * (s / 10 + 1) / (s / 2000 + 1), integral_weight(1, 1.0))
+    >>> derived = derive_weights(problem, kind="data", points=200)
+    >>> derived.problem.is_frequency_data, derived.frequencies.size >= 200
+    (True, True)
+    """
+    start = time.perf_counter()
+    if kind is None:
+        kind = "data" if problem.is_frequency_data else "rational"
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
+        raise ValueError(f"margin must be a finite number >= 0, got {margin!r}")
+    if not problem.precondition.holds:
+        raise InfeasibleError(
+            f"no W_TD satisfies (23): {problem.precondition}.  The route through (29) needs "
+            "||W_T T0||_inf < 1; solve (20) directly (method='socp') or redesign C"
+        )
+    if performance_integrators is not None and not problem.is_frequency_data:
+        raise ValueError("performance_integrators is for fits to frequency data; a fitted W_C "
+                         "keeps the integrators of W_SD")
+    if kind == "data":
+        omega = _data_grid(problem, frequencies, points)
+        robustness, performance = _bounds(problem, omega, margin)
+        inner = InnerLoopProblem(control.frd(performance, omega), control.frd(robustness, omega))
+        return DerivedWeights("data", inner, float(margin), None, None, omega, False,
+                              time.perf_counter() - start)
+    if problem.is_frequency_data:
+        robustness_fit, performance_fit = _fit_data(
+            problem, margin, robustness_order, robustness_excess, performance_order,
+            performance_integrators or 0, frequencies, time_limit)
+        certified = False
+    else:
+        grid = {} if frequencies is None else {"frequencies": frequencies}
+        if points is not None:
+            grid["points"] = points
+        robustness_fit = weight_fitting.robustness_weight_from_bound(
+            problem.nominal_plant, problem.controller, problem.uncertainty_weight,
+            robustness_order, margin=margin, excess=robustness_excess, time_limit=time_limit,
+            **grid)
+        performance_fit = weight_fitting.performance_weight_from_sensitivity(
+            problem.nominal_plant, problem.controller, problem.sensitivity_weight,
+            performance_order, margin=margin, time_limit=time_limit, **grid)
+        certified = robustness_fit.certified and performance_fit.certified
+    inner = InnerLoopProblem(performance_fit.system, robustness_fit.system)
+    return DerivedWeights("rational", inner, float(margin), robustness_fit, performance_fit,
+                          None, certified, time.perf_counter() - start)
+
+
+def _data_grid(problem: ClosedLoopProblem, frequencies: ArrayLike | None,
+               points: int | None) -> NDArray[np.float64]:
+    """The grid of data weights: given, the data's own, or log-spaced over the band."""
+    data = problem.data_frequencies()
+    if frequencies is not None:
+        omega = validate_frequencies(frequencies, "frequencies")
+        if data is not None and np.setdiff1d(omega, data).size:
+            raise ValueError("frequencies of a frequency-data problem must be data frequencies")
+        return omega
+    if data is not None:
+        return data
+    return frequency_grid(problem.rows, DEFAULT_DATA_POINTS if points is None else points,
+                          DEFAULT_DATA_DECADES)
+
+
+def _bounds(problem: ClosedLoopProblem, omega: NDArray[np.float64],
+            margin: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """(1 + margin) / E and (1 + margin) |W_SD S0| at the grid frequencies."""
+    rows = problem.rows
+    main = np.abs(rows.robustness.response(omega))      # |W_T S0|
+    offset = np.abs(rows.offset.response(omega))        # |W_T T0| < 1
+    sensitivity = np.abs(rows.performance.response(omega))  # |W_SD S0|
+    return (1.0 + margin) * main / (1.0 - offset), (1.0 + margin) * sensitivity
+
+
+def _fit_data(problem: ClosedLoopProblem, margin: float, robustness_order: int,
+              robustness_excess: int, performance_order: int, performance_integrators: int,
+              frequencies: ArrayLike | None, time_limit: float | None,
+              ) -> tuple[FittedWeight, FittedWeight]:
+    """Rational upper bounds of the data bounds (valid at the data frequencies only)."""
+    omega = _data_grid(problem, frequencies, None)
+    robustness, performance = _bounds(problem, omega, margin)
+    robustness_fit = weight_fitting.fit_upper_bound(
+        omega, robustness, robustness_order, excess=robustness_excess, time_limit=time_limit)
+    performance_fit = weight_fitting.fit_upper_bound(
+        omega, performance, performance_order, integrators=performance_integrators,
+        time_limit=time_limit)
+    return robustness_fit, performance_fit
