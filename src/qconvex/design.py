@@ -9,6 +9,13 @@ constructor), then does what every method shares, written once here:
    unless the route documents that it does not honour the order), stability, and
    the gamma of (29) on continuous frequency (:func:`qconvex.evaluate`);
 4. return a :class:`Design` whose ``gamma`` is the verified figure.
+
+The problem's type decides what "verified" means, in this one place: an
+:class:`InnerLoopProblem` is problem (29); a :class:`qconvex.ClosedLoopProblem` is the
+closed-loop problem (20), designed by :func:`qconvex.closed_loop_design.design_closed_loop`
+(directly, or through (29) with derived weights) and verified by
+:func:`qconvex.closed_loop_problem.evaluate_closed_loop`.  Both use
+:func:`run_route` for the shared steps 2 and 3 (time limit, statistics, structure).
 """
 
 from __future__ import annotations
@@ -16,21 +23,25 @@ from __future__ import annotations
 import dataclasses
 import time
 from types import MappingProxyType
-from typing import Mapping
+from typing import TYPE_CHECKING, Mapping
 
+from .closed_loop_problem import ClosedLoopProblem
 from .errors import InfeasibleError, InvalidStructureError, SolverError, TimeLimitError
 from .evaluation import evaluate
 from .limits import Deadline, check_time_limit
-from .problem import InnerLoopProblem
+from .problem import InnerLoopProblem, StackedProblem
 from .results import Design, GammaBracket, SolverStatistics, Status
-from .routes.base import Route
+from .routes.base import Route, RouteOutcome
 from .routes.classical import BesselRoute, BinomialRoute, ButterworthRoute
 from .routes.hinf import HinfRoute
 from .routes.lmi import LmiRoute
 from .routes.socp import SocpRoute
 from .structure import Structure
 
-__all__ = ["design", "ROUTES", "available_methods"]
+if TYPE_CHECKING:  # pragma: no cover
+    from .closed_loop_design import ClosedLoopDesign
+
+__all__ = ["design", "ROUTES", "available_methods", "make_route", "run_route"]
 
 #: The design methods by ``method=`` name (read-only).
 ROUTES: Mapping[str, type[Route]] = MappingProxyType({
@@ -71,18 +82,70 @@ def make_route(method: str, options: Mapping[str, object]) -> Route:
     return route_class(**options)
 
 
-def design(
-    problem: InnerLoopProblem,
-    structure: Structure,
-    method: str,
-    **options: object,
-) -> Design:
-    """Design a Q-filter for problem (29) with the chosen method, and verify it.
+def run_route(
+    route: Route, problem: StackedProblem, structure: Structure
+) -> tuple[RouteOutcome, SolverStatistics]:
+    """Run a route under its time limit and check the structure of its filter.
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        Weights W_C and W_TD of (29).
+    route : Route
+        The configured route (:func:`make_route`).
+    problem : StackedProblem
+        What the route solves ((29), or the closed-loop rows of (20)).
+    structure : Structure
+        Omega(n, k, q).
+
+    Returns
+    -------
+    outcome : RouteOutcome
+        The route's filter and figures, not yet verified.
+    statistics : SolverStatistics
+        Wall time (verification excluded), solves, iterations, status.
+
+    Raises
+    ------
+    InfeasibleError, TimeLimitError, SolverError
+        As raised by the route, with statistics filled in when it gave none.
+    InvalidStructureError
+        If the filter does not have the exact requested structure.
+    """
+    deadline = Deadline(check_time_limit(getattr(route, "time_limit", None)))
+    start = time.perf_counter()
+    try:
+        outcome = route.solve(problem, structure, deadline)
+    except (InfeasibleError, TimeLimitError, SolverError) as error:
+        if error.statistics is None:
+            error.statistics = SolverStatistics(
+                time.perf_counter() - start, 0, 0, error.status or next(
+                    status for kind, status in _DEFAULT_STATUS.items() if isinstance(error, kind)),
+                str(error),
+            )
+        raise
+    wall_time = time.perf_counter() - start
+    _verify_structure(route, structure, outcome.filter)
+    statistics = SolverStatistics(
+        wall_time=wall_time, n_solves=outcome.n_solves, n_iterations=outcome.n_iterations,
+        status=outcome.status, message=outcome.message,
+    )
+    return outcome, statistics
+
+
+def design(
+    problem: InnerLoopProblem | ClosedLoopProblem,
+    structure: Structure,
+    method: str,
+    **options: object,
+) -> "Design | ClosedLoopDesign":
+    """Design a Q-filter for problem (29) or (20) with the chosen method, and verify it.
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem or ClosedLoopProblem
+        Weights W_C and W_TD of (29); or Pn, C, W_T and W_SD of the closed-loop
+        problem (20), for which the options and the result are those of
+        :func:`qconvex.closed_loop_design.design_closed_loop` (``formulation``
+        "direct" or "sufficient", ``weights``).
     structure : Structure
         Omega(n, k, q) of (2).
     method : str
@@ -97,8 +160,9 @@ def design(
 
     Returns
     -------
-    Design
-        ``design.gamma`` is the gamma of (29) verified on continuous frequency.
+    Design or ClosedLoopDesign
+        ``design.gamma`` is the gamma of (29) (of (20) for a ClosedLoopProblem)
+        verified on continuous frequency.
 
     Raises
     ------
@@ -123,32 +187,24 @@ def design(
     >>> result.gamma > 0 and result.q_filter.den[0][0].size == 3
     True
     """
-    if not isinstance(problem, InnerLoopProblem):
-        raise TypeError(f"problem must be an InnerLoopProblem, got {type(problem).__name__}")
+    if not isinstance(problem, (InnerLoopProblem, ClosedLoopProblem)):
+        raise TypeError(
+            f"problem must be an InnerLoopProblem, got {type(problem).__name__} (or a "
+            "ClosedLoopProblem for the closed-loop problem (20))"
+        )
     if not isinstance(structure, Structure):
         raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")
+    if isinstance(problem, ClosedLoopProblem):
+        # imported here: closed_loop_design builds on this module (make_route,
+        # run_route and this function for the route through (29))
+        from .closed_loop_design import design_closed_loop
+
+        return design_closed_loop(problem, structure, method, **options)
     route = make_route(method, options)
     problem.check_structure(structure)
-    deadline = Deadline(check_time_limit(getattr(route, "time_limit", None)))
-    start = time.perf_counter()
-    try:
-        outcome = route.solve(problem, structure, deadline)
-    except (InfeasibleError, TimeLimitError, SolverError) as error:
-        if error.statistics is None:
-            error.statistics = SolverStatistics(
-                time.perf_counter() - start, 0, 0, error.status or next(
-                    status for kind, status in _DEFAULT_STATUS.items() if isinstance(error, kind)),
-                str(error),
-            )
-        raise
-    wall_time = time.perf_counter() - start
+    outcome, statistics = run_route(route, problem, structure)
     coefficients = outcome.filter
-    _verify_structure(route, structure, coefficients)
     evaluation = evaluate(problem, coefficients)
-    statistics = SolverStatistics(
-        wall_time=wall_time, n_solves=outcome.n_solves, n_iterations=outcome.n_iterations,
-        status=outcome.status, message=outcome.message,
-    )
     if not evaluation.feasible:
         raise InfeasibleError(
             f"method {method!r} returned a filter that fails verification: {evaluation.message}",

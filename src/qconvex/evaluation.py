@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -55,6 +56,9 @@ from . import polynomial
 from .realization import Realization, companion, parallel, series, stack_outputs, zpk_cascade
 from .structure import Structure
 from .weights import RationalWeight
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem
 
 __all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma"]
 
@@ -242,12 +246,12 @@ def _sensitivity_zeros(coefficients: FilterCoefficients) -> int:
 
 
 def evaluate(
-    problem: StackedProblem,
+    problem: "StackedProblem | ClosedLoopProblem",
     q_filter: object,
     *,
     tolerance: float = GAMMA_TOLERANCE,
     max_iterations: int = MAX_GAMMA_ITERATIONS,
-) -> Evaluation:
+) -> "Evaluation | ClosedLoopEvaluation":
     """Evaluate a Q-filter on problem (29) independently of how it was designed.
 
     Parameters
@@ -255,7 +259,9 @@ def evaluate(
     problem : StackedProblem
         The weights W_C and W_TD of (29) (an :class:`InnerLoopProblem`), or another
         stacked problem, || [gamma W_A (1 - Q); W_B Q + c] || < 1 (the closed-loop
-        rows of (20)).
+        rows of (20)).  A :class:`qconvex.ClosedLoopProblem` is evaluated by
+        :func:`qconvex.closed_loop_problem.evaluate_closed_loop` (the verified gamma of
+        (20) and ||W_T T||_inf of (16), after an internal-stability check).
     q_filter : control.TransferFunction, control.StateSpace or FilterCoefficients
         The filter Q = M / N.
     tolerance : float, optional
@@ -265,9 +271,10 @@ def evaluate(
 
     Returns
     -------
-    Evaluation
+    Evaluation or ClosedLoopEvaluation
         ``gamma`` is certified: ||[gamma W_C (1 - Q); W_TD Q]||_inf <= 1 holds on
-        continuous frequency up to the relative accuracy of AB13DD (1e-10).
+        continuous frequency up to the relative accuracy of AB13DD (1e-10).  A
+        ClosedLoopEvaluation for a ClosedLoopProblem.
 
     Raises
     ------
@@ -291,6 +298,8 @@ def evaluate(
     >>> round(result.robustness_norm, 6)
     0.045455
     """
+    if not isinstance(problem, StackedProblem):
+        return _evaluate_other(problem, q_filter, tolerance, max_iterations)
     coefficients = as_filter_coefficients(q_filter)
     n, k, q = coefficients.order, coefficients.relative_degree, coefficients.internal_model_order
     weight_label, row_label = problem.WEIGHT_LABELS[1], problem.ROW_LABELS[1]
@@ -365,6 +374,22 @@ def evaluate(
         gamma=lower, gamma_upper=upper, performance_norm=performance.value,
         performance_peak_frequency=performance_peak, binding_frequency=binding,
         feasible=lower > 0.0, message=message, **common,
+    )
+
+
+def _evaluate_other(problem: object, q_filter: object, tolerance: float,
+                    max_iterations: int) -> "ClosedLoopEvaluation":
+    """Evaluate a problem that is not a :class:`StackedProblem`: the closed loop (20)."""
+    # imported here: closed_loop_problem builds on this module (its rows are a
+    # StackedProblem, evaluated by evaluate above)
+    from .closed_loop_problem import ClosedLoopProblem, evaluate_closed_loop
+
+    if isinstance(problem, ClosedLoopProblem):
+        return evaluate_closed_loop(problem, q_filter, tolerance=tolerance,
+                                    max_iterations=max_iterations)
+    raise TypeError(
+        "problem must be an InnerLoopProblem, a ClosedLoopProblem or another "
+        f"StackedProblem, got {type(problem).__name__}"
     )
 
 
