@@ -20,6 +20,15 @@ bound_data (frequency data for the gridded methods), robustness_weight_from_boun
 and performance_weight_from_sensitivity (stable minimum-phase rational fits,
 certified on continuous frequency by :mod:`qconvex.magnitude_bounds`),
 certify_robustness_weight, certify_performance_weight, fit_upper_bound.
+
+The closed-loop design problem (20) (:mod:`qconvex.closed_loop_problem`,
+:mod:`qconvex.closed_loop_design`): ClosedLoopProblem (Pn, C, W_T, W_SD; checks the
+precondition ||W_T T0||_inf < 1), ``design(closed_loop_problem, structure,
+method=..., formulation="direct" | "sufficient")`` returning a ClosedLoopDesign,
+``evaluate(closed_loop_problem, q)`` returning a ClosedLoopEvaluation (verified gamma
+of (20), ||W_T T||_inf of (16)), derive_weights / DerivedWeights (W_TD, W_C of (23),
+(27) for the route through (29)); and the checks against the real plant family
+(:mod:`qconvex.plant_family`): check_plant_family, low_frequency_attenuation.
 """
 
 from .closed_loop import (
@@ -40,6 +49,9 @@ from .closed_loop import (
     loop_stability,
     robust_stability_norm,
 )
+from .closed_loop_design import ClosedLoopDesign
+from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem, Precondition
+from .derived_weights import DerivedWeights, derive_weights
 from .design import available_methods, design
 from .errors import (
     InfeasibleError,
@@ -55,7 +67,14 @@ from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
 from .hinf import HinfLimit, hinf_limit
 from .magnitude_bounds import MagnitudeCertificate
-from .problem import InnerLoopProblem
+from .plant_family import (
+    Attenuation,
+    PlantCheck,
+    PlantFamilyReport,
+    check_plant_family,
+    low_frequency_attenuation,
+)
+from .problem import InnerLoopProblem, StackedProblem
 from .qfilter import FilterCoefficients, make_q_filter
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .serialization import design_from_dict, design_from_json
@@ -82,6 +101,18 @@ from .weights import frequency_data_weight, integral_weight, makeweight
 __version__ = "0.1.0"
 
 __all__ = [
+    "ClosedLoopProblem",
+    "ClosedLoopEvaluation",
+    "ClosedLoopDesign",
+    "Precondition",
+    "DerivedWeights",
+    "derive_weights",
+    "StackedProblem",
+    "check_plant_family",
+    "PlantCheck",
+    "PlantFamilyReport",
+    "low_frequency_attenuation",
+    "Attenuation",
     "Structure",
     "InnerLoopProblem",
     "design",
