@@ -249,7 +249,8 @@ def search_gamma(
         if first.outcome is SolveOutcome.SOLVED and first.t_lower is not None and first.t_lower > 1.0:
             hi = 0.0
             return result(Status.INFEASIBLE,
-                          f"min ||W_TD Q|| on the grid is {first.t_lower:.6g} > 1 for these poles")
+                          f"the robustness row alone (gamma = 0) peaks at >= {first.t_lower:.6g} > 1 "
+                          "on the grid for these poles")
         if first.outcome is not SolveOutcome.SOLVED and y_best is None:
             return result(Status.STALLED,
                           f"the robustness-only solve (gamma = 0) failed: {first.solver_status}")

@@ -331,7 +331,8 @@ def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure
         if best is None:
             raise InfeasibleError(
                 f"no bandwidth of the families {families} gives a filter of {structure} with "
-                "||W_TD Q||_inf < 1 on the grid; give poles explicitly or relax W_TD",
+                f"||{problem.ROW_LABELS[1]}||_inf < 1 on the grid; give poles explicitly or "
+                f"relax {problem.WEIGHT_LABELS[1]}",
                 bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
             )
         family, bandwidth = best.family, best.bandwidth
@@ -341,7 +342,7 @@ def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure
         result = design_fixed_poles(problem, start, settings, deadline,
                                     active=best.result.active_grid)
     solves += result.n_solves
-    _raise_without_filter(result, structure)
+    _raise_without_filter(result, structure, problem)
     path: tuple[float, ...] = (result.verified_gamma,)
     updates = options.number_of_updates()
     status, message = result.status, result.message
@@ -362,15 +363,17 @@ def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure
                       scan_bandwidths=scan_b, scan_gammas=scan_g, status=status, message=message)
 
 
-def _raise_without_filter(result: FixedPoleResult, structure: Structure) -> None:
+def _raise_without_filter(result: FixedPoleResult, structure: Structure,
+                          problem: StackedProblem) -> None:
     """Raise the typed error of a fixed-pole design that found no feasible filter."""
     if result.coefficients is not None and result.verified_gamma > 0.0:
         return
     bracket = GammaBracket(0.0, result.upper)
     if result.status is Status.INFEASIBLE:
         raise InfeasibleError(
-            f"for the given poles no filter of {structure} has ||W_TD Q||_inf < 1 on the "
-            f"grid ({result.message}); move the poles (e.g. a lower bandwidth) or relax W_TD",
+            f"for the given poles no filter of {structure} has ||{problem.ROW_LABELS[1]}||_inf < 1 "
+            f"on the grid ({result.message}); move the poles (e.g. a lower bandwidth) or relax "
+            f"{problem.WEIGHT_LABELS[1]}",
             bracket=bracket, status=Status.INFEASIBLE,
         )
     if result.status is Status.TIME_LIMIT:
