@@ -44,9 +44,9 @@ from .errors import InfeasibleError
 from .grids import frequency_grid
 from .problem import InnerLoopProblem
 from .weight_fitting import FittedWeight
-from .weights import validate_frequencies
+from .weights import validate_frequencies, validate_weight
 
-__all__ = ["DerivedWeights", "derive_weights", "KINDS", "DEFAULT_MARGIN",
+__all__ = ["DerivedWeights", "derive_weights", "low_frequency_slope", "KINDS", "DEFAULT_MARGIN",
            "DEFAULT_ROBUSTNESS_ORDER", "DEFAULT_PERFORMANCE_ORDER", "DEFAULT_DATA_POINTS"]
 
 #: The kinds of derived weights.
@@ -62,6 +62,9 @@ DEFAULT_PERFORMANCE_ORDER = 0
 DEFAULT_DATA_POINTS = 1000
 #: Margin (decades) of that grid beyond the problem's characteristic frequencies.
 DEFAULT_DATA_DECADES = 3.0
+#: Decades at the low end of frequency data over which the slope of |W_SD S0| is
+#: read to choose the integrators of a W_C fitted to data.
+SLOPE_DECADES = 0.5
 
 
 @dataclass(frozen=True, repr=False)
@@ -143,8 +146,11 @@ def derive_weights(
     performance_order : int, optional
         Poles of the fitted W_C besides its integrators.
     performance_integrators : int, optional
-        Exact integrators of a W_C fitted to data (default 0; for a rational problem
-        they are those of W_SD and this must be None).
+        Exact integrators of a W_C fitted to data; default: those of W_SD when W_SD
+        is rational (as for a rational problem, and as the H-infinity route needs:
+        q + 1), else the low-frequency slope of |W_SD S0| in the data, rounded
+        (:func:`low_frequency_slope`).  For a rational problem they are those of W_SD
+        and this must be None.
     frequencies : array_like, optional
         The fit grid, or the grid of the data weights; default: the data
         frequencies of a data problem, else the weight-fitting defaults (rational) or
@@ -208,7 +214,7 @@ def derive_weights(
     if problem.is_frequency_data:
         robustness_fit, performance_fit = _fit_data(
             problem, margin, robustness_order, robustness_excess, performance_order,
-            performance_integrators or 0, frequencies, time_limit)
+            performance_integrators, frequencies, time_limit)
         certified = False
     else:
         grid = {} if frequencies is None else {"frequencies": frequencies}
@@ -252,13 +258,34 @@ def _bounds(problem: ClosedLoopProblem, omega: NDArray[np.float64],
     return (1.0 + margin) * main / (1.0 - offset), (1.0 + margin) * sensitivity
 
 
+def low_frequency_slope(omega: NDArray[np.float64], magnitude: NDArray[np.float64]) -> int:
+    """The integer r with |m(w)| ~ w^-r at the lowest data frequencies (r >= 0).
+
+    The least-squares slope of log|m| against log w over the lowest
+    ``SLOPE_DECADES`` decades of the data (at least two points), rounded to the
+    nearest integer and floored at 0: the number of integrators a rational upper
+    bound needs to follow the data to w -> 0.
+    """
+    x = np.log10(omega)
+    use = x <= x[0] + SLOPE_DECADES
+    if np.count_nonzero(use) < 2:
+        use = np.arange(omega.size) < 2
+    slope = np.polyfit(x[use], np.log10(magnitude[use]), 1)[0]
+    return max(int(round(-slope)), 0)
+
+
 def _fit_data(problem: ClosedLoopProblem, margin: float, robustness_order: int,
-              robustness_excess: int, performance_order: int, performance_integrators: int,
+              robustness_excess: int, performance_order: int, performance_integrators: int | None,
               frequencies: ArrayLike | None, time_limit: float | None,
               ) -> tuple[FittedWeight, FittedWeight]:
     """Rational upper bounds of the data bounds (valid at the data frequencies only)."""
     omega = _data_grid(problem, frequencies, None)
     robustness, performance = _bounds(problem, omega, margin)
+    if performance_integrators is None:
+        sensitivity = validate_weight(problem.sensitivity_weight, "sensitivity_weight W_SD",
+                                      allow_integrators=True, allow_improper=False)
+        performance_integrators = sensitivity.integrators if not sensitivity.is_frequency_data \
+            else low_frequency_slope(omega, performance)
     robustness_fit = weight_fitting.fit_upper_bound(
         omega, robustness, robustness_order, excess=robustness_excess, time_limit=time_limit)
     performance_fit = weight_fitting.fit_upper_bound(
