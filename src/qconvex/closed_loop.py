@@ -264,8 +264,8 @@ def _interconnect(
     -----
     With the blocks stacked, x' = A x + B v and o = C x + D v.  Substituting v gives
     (I - D K) o = C x + D H w, solved once (the algebraic loops through
-    feedthrough terms); then A_cl = A + B K Co, B_cl = B (K Do + H) with
-    o = Co x + Do w.
+    feedthrough terms; balanced first, see the code); then A_cl = A + B K Co,
+    B_cl = B (K Do + H) with o = Co x + Do w.
     """
     a = scipy.linalg.block_diag(*[block.a for block in blocks])
     b = scipy.linalg.block_diag(*[block.b for block in blocks])
@@ -276,15 +276,21 @@ def _interconnect(
     b = b.reshape(n_states, len(blocks))
     c = c.reshape(len(blocks), n_states)
     resolve = np.eye(len(blocks)) - d @ connection
-    condition = np.linalg.cond(resolve)
+    # Judge and solve I - D K after a diagonal similarity T^-1 (I - D K) T (exact
+    # powers of two): the feedthroughs of C and Q Pn^-1 can differ by many decades
+    # (measured: 4e3 and 3e9 with a fast Q), which makes the raw condition number
+    # huge for a unit triangular, perfectly well-posed loop.
+    balanced, (scale, _) = scipy.linalg.matrix_balance(resolve, permute=False, separate=True)
+    condition = np.linalg.cond(balanced)
     if not condition < ALGEBRAIC_LOOP_CONDITION:
         raise InvalidStructureError(
             "the loop is not well posed: the feedthrough terms of the plant, controller "
             f"and Q-filter form an algebraic loop with condition number {condition:.3g} "
             "(for example 1 + L(inf) = 0); make the plant or the controller strictly proper"
         )
-    c_out = np.linalg.solve(resolve, c)
-    d_out = np.linalg.solve(resolve, d @ external)
+    column = scale[:, None]
+    c_out = column * np.linalg.solve(balanced, c / column)
+    d_out = column * np.linalg.solve(balanced, d @ external / column)
     a_cl = a + b @ connection @ c_out
     b_cl = b @ (connection @ d_out + external)
     c_cl = output_blocks @ c_out
