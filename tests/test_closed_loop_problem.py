@@ -222,9 +222,9 @@ def test_robustness_failure_gives_gamma_zero_with_the_reason():
     assert grid_norm <= result.robust_stability_norm * (1 + 1e-9)
     assert grid_norm >= result.robust_stability_norm * (1 - 1e-6)
     assert "||W_T T||_inf = 5.07" in result.message and "no gamma satisfies (20)" in result.message
-    # a biproper C and Q Pn^-1 with feedthroughs 4e3 and 3e6: the interconnection is
-    # too badly scaled, stability comes from the characteristic polynomial
-    assert "characteristic polynomial" in result.message
+    # a biproper C and Q Pn^-1 with feedthroughs 4e3 and 3e6 (the interconnection's
+    # algebraic loop is resolved after balancing); the nominal loop's poles are those
+    # of Q (twice) and of 1 + L, Pn having no zeros
     expected = max(np.max(q_filter.poles().real), np.max(np.roots(CHI).real))
     assert abs(result.spectral_abscissa - expected) < 1e-9 * abs(expected)
 

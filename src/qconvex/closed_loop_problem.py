@@ -877,10 +877,8 @@ def evaluate_closed_loop(
         notes.append("frequency-response data: evaluated at the data frequencies only; the "
                      "outer loop's internal stability is assumed")
     else:
-        stable, abscissa, note = _internal_stability(problem, coefficients)
-        verified = True
-        if note:
-            notes.append(note)
+        stability = problem.loop(coefficients).stability()
+        stable, abscissa, verified = stability.stable, stability.spectral_abscissa, True
     if not stable:
         reason = (f"the loop with DOB is not internally stable (pole with real part "
                   f"{abscissa:.6g} rad/s): (20) and (16) say nothing about it")
@@ -907,30 +905,3 @@ def evaluate_closed_loop(
         message="; ".join(notes), rows=rows,
     )
 
-
-def _internal_stability(problem: ClosedLoopProblem,
-                        coefficients: FilterCoefficients) -> tuple[bool, float, str]:
-    """Internal stability of the nominal loop with DOB: (stable, max Re pole, note).
-
-    Notes
-    -----
-    The state-space interconnection of :class:`qconvex.DobLoop` is used.  When its
-    algebraic loop is too badly scaled to be resolved (a biproper C and a biproper
-    Q Pn^-1 with large feedthroughs), the exact characteristic polynomial of the
-    nominal loop is used instead: N^2 Nn (Dn Dc + Nn Nc) (see :class:`qconvex.DobLoop`),
-    i.e. the poles of Q, the zeros of Pn and the outer loop's closed-loop poles.
-    """
-    try:
-        stability = problem.loop(coefficients).stability()
-    except InvalidStructureError as error:
-        if "not well posed" not in str(error):
-            raise
-        assert problem._nominal is not None and problem._loop is not None
-        poles = np.concatenate([coefficients.poles(), problem._nominal.zeros,
-                                problem._loop.closed_loop_poles])
-        abscissa = float(np.max(poles.real)) if poles.size else -math.inf
-        return (not bool(np.any(_unstable(poles))), abscissa,
-                "stability from the nominal loop's characteristic polynomial "
-                "N^2 Nn (Dn Dc + Nn Nc): the state-space interconnection is too badly "
-                "scaled to resolve its algebraic loop")
-    return stability.stable, stability.spectral_abscissa, ""
