@@ -197,12 +197,20 @@ def band_limited_noise(
 
 
 def _discretise(a: NDArray, b: NDArray, step: float) -> tuple[NDArray, NDArray]:
-    """Exact zero-order-hold discretisation: expm of [[A, B], [0, 0]] h."""
+    """Exact zero-order-hold discretisation: expm of [[A, B], [0, 0]] h.
+
+    The block is balanced first, M = T M_b T^-1 with T diagonal (powers of two), and
+    expm(M) = T expm(M_b) T^-1: an interconnection with widely different feedthroughs
+    can have ||A h|| near 1e16 while its balanced form has ~1e2 (measured on a DOB loop
+    with an H-infinity Q), and scaling-and-squaring on the raw matrix then returned a
+    Phi with spectral radius above 1 for a stable loop.
+    """
     n, m = b.shape
     block = np.zeros((n + m, n + m))
     block[:n, :n] = a * step
     block[:n, n:] = b * step
-    exponential = scipy.linalg.expm(block)
+    balanced, (scale, _) = scipy.linalg.matrix_balance(block, permute=False, separate=True)
+    exponential = scale[:, None] * scipy.linalg.expm(balanced) / scale[None, :]
     return exponential[:n, :n], exponential[:n, n:]
 
 
