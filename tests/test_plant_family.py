@@ -20,6 +20,7 @@ import pytest
 
 from qconvex import (
     ClosedLoopProblem,
+    DobLoop,
     InvalidStructureError,
     Structure,
     check_plant_family,
@@ -162,3 +163,24 @@ def test_errors(problem):
                                0.05 * (s / 10 + 1) / (s / 2000 + 1), integral_weight(1, 1.0))
     with pytest.raises(InvalidStructureError, match=r"Pn\^-1 Q is improper"):
         check_plant_family(double, Q, [1 / s**2], duration=1.0)
+
+
+def test_stiff_loop_simulation_does_not_depend_on_the_step():
+    """An H-infinity Q of the HDD case (poles up to 3.6e7 rad/s) around a perturbed plant
+    with a Pade delay: the interconnection's A has ||A h|| ~ 1e16 unbalanced.  Without
+    balancing, expm returned a Phi with spectral radius > 1 and the 20001-point run
+    reported a peak of 6.6e7 instead of 518."""
+    case = load_case("hdd_nss_v1")
+    q_filter = control.tf(
+        [5.802970975507862e-20, 3.0994023666935232e-15, 6.943252191635136e-11,
+         6.763578799085141e-07, 0.0015735144667435419, 1.0],
+        [8.216615877800191e-33, 4.689187934750133e-25, 6.253610711932229e-18,
+         6.147038786310052e-14, 3.7838516038122285e-10, 1.0547604570291787e-06,
+         0.0015735144667435419, 1.0])
+    plant = case.perturbed_plants[28] * control.tf(*control.pade(case.delay, 6))
+    loop = DobLoop(case.nominal_plant, case.controller, q_filter, plant)
+    assert loop.is_stable()
+    peaks = [loop.simulate_step_disturbance(0.0196, points=points).peak_error
+             for points in (2001, 20001)]
+    assert peaks[0] == pytest.approx(peaks[1], rel=1e-3)
+    assert peaks[1] < 1e3
