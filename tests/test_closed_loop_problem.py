@@ -37,8 +37,11 @@ from qconvex import (
     inner_loop_bound,
     integral_weight,
     robust_stability_norm,
+    stacked_responses,
 )
 from qconvex.closed_loop_problem import evaluate_closed_loop
+from qconvex.convex.frequency_data import affine_rows, apply_step
+from qconvex.convex.parametrization import ScaledFilter
 from closed_loop_oracle import dense_gamma_20
 from qconvex.derived_weights import low_frequency_slope
 from qconvex.weight_fitting import certify_performance_weight, certify_robustness_weight
@@ -344,3 +347,31 @@ def test_low_frequency_slope_reads_the_integrators():
     omega = np.logspace(-3, 2, 100)
     assert low_frequency_slope(omega, np.abs(1 / (1j * omega) ** 2 / (1 + 1j * omega))) == 2
     assert low_frequency_slope(omega, np.abs(1 / (1 + 1j * omega))) == 0
+
+
+# ---------------------------------------------------------------------------
+# the affine rows of (20) used by the direct SOCP
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("free_denominator", [False, True])
+def test_affine_rows_of_20_reproduce_the_rows_of_the_stepped_filter(free_denominator):
+    """u / rho = W_SD S and v / rho = W_T T of the filter at z (c enters v as c rho)."""
+    problem = hand_problem()
+    structure = Structure(5, 2, 1)
+    current = ScaledFilter.from_denominator(
+        classical_filter("binomial", Structure(5, 4, 1), 40.0).denominator, structure, [0.3, -0.02])
+    omega = np.logspace(-2, 4, 37)
+    rows = affine_rows(problem.rows, current, omega, free_denominator=free_denominator)
+    rng = np.random.default_rng(5)
+    z = 0.05 * rng.standard_normal(rows.n_variables)
+    u, v, rho = rows.values(z)
+    stepped = apply_step(current, z, free_denominator).coefficients()
+    a, b = stacked_responses(problem.rows, stepped, omega)
+    np.testing.assert_allclose(u / rho, a, rtol=1e-9)
+    np.testing.assert_allclose(v / rho, b, rtol=1e-9)
+    # and b is W_T T of the stepped filter, from python-control's values
+    x = 1j * omega
+    loop = PN(x) * C(x)
+    q_values = np.polyval(stepped.numerator[::-1], x) / np.polyval(stepped.denominator[::-1], x)
+    np.testing.assert_allclose(b, W_T(x) * (loop + q_values) / (1 + loop), rtol=1e-9)
