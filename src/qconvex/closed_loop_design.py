@@ -214,6 +214,19 @@ def design_closed_loop(
     The sufficient route returns its design even when the (29)-optimal filter does
     not satisfy (20) (``gamma`` 0, with the reason in ``evaluation.message``): the
     point of the comparison is to measure the conservatism of (29).
+
+    Examples
+    --------
+    >>> import control
+    >>> from qconvex import ClosedLoopProblem, Structure, design, integral_weight
+    >>> s = control.tf('s')
+    >>> problem = ClosedLoopProblem(1 / s**2, (20 * s + 100) / (s / 200 + 1),
+    ...                             0.05 * (s / 10 + 1) / (s / 2000 + 1), integral_weight(1, 1.0))
+    >>> direct = design(problem, Structure(4, 2, 1), "socp", poles="binomial", bandwidth=100.0)
+    >>> paper = design(problem, Structure(4, 2, 1), "socp", poles="binomial", bandwidth=100.0,
+    ...                formulation="sufficient", weights=dict(kind="data", points=400))
+    >>> direct.gamma >= paper.gamma >= paper.inner_gamma > 0
+    True
     """
     from .design import ROUTES, available_methods
 
