@@ -222,8 +222,8 @@ def affine_rows(
     )
 
 
-def denominator_rows(current: ScaledFilter, omega: ArrayLike) -> NDArray[np.complex128]:
-    """The pole-update columns of rho = N' / N'_k at ``omega``, shape (J, p + n).
+def denominator_rows(current: ScaledFilter, points: ArrayLike) -> NDArray[np.complex128]:
+    """The pole-update columns of rho = N' / N'_k, shape (J, p + n).
 
     The same matrix as ``affine_rows(..., free_denominator=True).denominator_matrix``
     (d rho / d a'_i = x^i / N'_k for i = 1..n, zero for the numerator), without the
@@ -234,15 +234,15 @@ def denominator_rows(current: ScaledFilter, omega: ArrayLike) -> NDArray[np.comp
     ----------
     current : ScaledFilter
         The linearisation point N'_k.
-    omega : array_like
-        Frequencies in rad/s.
+    points : array_like
+        Values of the evaluation variable, unscaled: s = j w (rad/s) in continuous
+        time (x = points / w0 is formed here).
     """
-    omega = np.asarray(omega, dtype=float)
-    x = 1j * omega / current.frequency_scale
+    x = np.asarray(points, dtype=complex) / current.frequency_scale
     n, p = current.structure.order, current.structure.free_coefficients
     nk = polynomial.evaluate(current.denominator, x)
     rho_n = x[:, None] ** np.arange(1, n + 1)[None, :] / nk[:, None]
-    return np.hstack([rho_n, np.zeros((omega.size, p), dtype=complex)])
+    return np.hstack([rho_n, np.zeros((x.size, p), dtype=complex)])
 
 
 def apply_step(current: ScaledFilter, z: ArrayLike, free_denominator: bool) -> ScaledFilter:

@@ -292,7 +292,7 @@ def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: ND
     start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), formulation)
     stability = _stability_grid(frequencies, current.poles())
     # rho only: the weights need not be known on the stability grid (frequency data)
-    stability_rows = (denominator_rows(current, stability) @ transform).real
+    stability_rows = (denominator_rows(current, 1j * stability) @ transform).real
     result = search_gamma(
         lambda g: solve_peak(rows_t, g, settings.solver, formulation, trust_radius=trust_radius,
                              leading_row=leading, time_limit=deadline.remaining(),
