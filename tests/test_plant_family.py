@@ -22,7 +22,6 @@ from qconvex import (
     ClosedLoopProblem,
     DobLoop,
     InvalidStructureError,
-    Structure,
     check_plant_family,
     integral_weight,
     loop_frequency_response,

@@ -79,7 +79,7 @@ from .errors import InfeasibleError, InvalidGridError, InvalidStructureError, In
 from .evaluation import GAMMA_TOLERANCE, MAX_GAMMA_ITERATIONS, Evaluation, evaluate
 from .norms import hinf_norm
 from .problem import StackedProblem
-from .qfilter import FilterCoefficients, as_filter_coefficients
+from .qfilter import as_filter_coefficients
 from .realization import zpk_cascade
 from .structure import Structure
 from .weights import (

@@ -35,7 +35,7 @@ computed from (N - M) / N and the factors of L, accurate however small |S| is.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
 import control
