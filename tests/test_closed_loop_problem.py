@@ -39,7 +39,7 @@ from qconvex import (
     robust_stability_norm,
     stacked_responses,
 )
-from qconvex.closed_loop_problem import evaluate_closed_loop
+from qconvex.closed_loop_problem import evaluate_closed_loop, nominal_loop_poles
 from qconvex.convex.frequency_data import affine_rows, apply_step
 from qconvex.convex.parametrization import ScaledFilter
 from closed_loop_oracle import dense_gamma_20
@@ -140,6 +140,25 @@ def test_unstable_outer_loop_raises():
     with pytest.raises(UnstableLoopError, match=r"the outer loop is not stable: 1 \+ Pn C has a "
                                                 r"closed-loop pole at"):
         ClosedLoopProblem(PN, control.tf(5.0, 1), W_T, integral_weight(1, 1.0))
+
+
+def test_cancelled_integrator_is_a_hidden_unstable_mode():
+    with pytest.raises(UnstableLoopError, match=r"a zero at s = 0 of Pn or C cancels an integrator "
+                                                r"of the other: the outer loop has a hidden mode"):
+        ClosedLoopProblem(PN, s * C / (s / 500 + 1), W_T, integral_weight(1, 1.0))
+
+
+def test_nominal_loop_poles_are_q_twice_and_the_outer_loop():
+    problem = hand_problem()
+    q_filter = classical_filter("butterworth", Structure(3, 2, 1), 50.0)  # simple poles
+    poles = nominal_loop_poles(problem, q_filter)
+    expected = np.concatenate([q_filter.poles(), q_filter.poles(), np.roots(CHI)])
+    np.testing.assert_allclose(np.sort_complex(poles), np.sort_complex(expected), rtol=1e-9)
+    # the state-space interconnection has the same poles (double ones to ~sqrt(eps))
+    actual = problem.loop(q_filter).poles()
+    assert actual.size == expected.size
+    distance = np.abs(actual[:, None] - expected[None, :]) / np.abs(expected)[None, :]
+    assert np.max(np.min(distance, axis=0)) < 1e-6 and np.max(np.min(distance, axis=1)) < 1e-6
 
 
 def test_non_minimum_phase_nominal_plant_raises():

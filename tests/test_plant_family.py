@@ -28,6 +28,7 @@ from qconvex import (
     low_frequency_attenuation,
 )
 from qconvex.cases import load_case
+from qconvex.closed_loop_problem import nominal_loop_poles
 
 s = control.tf("s")
 J, KP, TAU = 0.5, 2.0, 0.05
@@ -183,3 +184,26 @@ def test_stiff_loop_simulation_does_not_depend_on_the_step():
              for points in (2001, 20001)]
     assert peaks[0] == pytest.approx(peaks[1], rel=1e-3)
     assert peaks[1] < 1e3
+
+
+def test_report_warns_when_the_state_space_loop_is_unreliable(problem):
+    """The direct SOCP's Q on the rotary flexible link (pole updates pushed poles to
+    1.2e7 and 1.9e8 rad/s; the slowest is 0.055 rad/s): the interconnection's
+    eigenvalues put a pole at +35.6 rad/s although the nominal loop's exact
+    factorisation N^2 Nn (Dn Dc + Nn Nc) is stable, and the report says so."""
+    case = load_case("rotary_flexible_link")
+    rotary = ClosedLoopProblem(case.nominal_plant, case.controller, case.uncertainty_weight,
+                               case.sensitivity_weight(1))
+    q_filter = control.tf(
+        [0.04787544615620568, 0.5948080176169936, 18.386575292121602, 1.0],
+        [4.3121330121944485e-17, 8.799220186080209e-09, 0.09769640817830261,
+         1.185301175427079, 18.386575292121602, 1.0])
+    exact = nominal_loop_poles(rotary, q_filter)
+    assert np.all(exact.real < 0) and not rotary.loop(q_filter).is_stable()
+    report = check_plant_family(rotary, q_filter, [case.nominal_plant], duration=1.0)
+    assert not report.state_space_consistent and "WARNING" in report.summary()
+    evaluation = rotary.evaluate(q_filter)
+    assert evaluation.internally_stable and evaluation.gamma > 0
+    assert "disagree with the exact factorisation" in evaluation.message
+    good = check_plant_family(problem, Q, [PN], duration=1.0)
+    assert good.state_space_consistent and "WARNING" not in good.summary()

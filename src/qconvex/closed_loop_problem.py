@@ -100,6 +100,7 @@ __all__ = [
     "ClosedLoopEvaluation",
     "Precondition",
     "evaluate_closed_loop",
+    "nominal_loop_poles",
 ]
 
 #: Relative tolerance of the frequency match between frequency-response data inputs.
@@ -192,13 +193,16 @@ def _outer_loop(nominal: _Factors, controller: _Factors) -> _OuterLoop:
     InvalidStructureError
         If 1 + L(inf) = 0 (the loop is not well posed).
     UnstableLoopError
-        If the outer loop is not stable (C does not stabilise Pn).
+        If the outer loop is not stable (C does not stabilise Pn), also through an
+        exact cancellation of an integrator by a zero at s = 0 (a hidden mode).
     """
     zeros = np.concatenate([nominal.zeros, controller.zeros])
     poles = np.concatenate([nominal.poles, controller.poles])
-    cancel = min(np.count_nonzero(zeros == 0), np.count_nonzero(poles == 0))
-    zeros = np.delete(zeros, np.flatnonzero(zeros == 0)[:cancel])
-    poles = np.delete(poles, np.flatnonzero(poles == 0)[:cancel])
+    if min(np.count_nonzero(zeros == 0), np.count_nonzero(poles == 0)):
+        raise UnstableLoopError(
+            "a zero at s = 0 of Pn or C cancels an integrator of the other: the outer loop "
+            "has a hidden mode at s = 0 and is not internally stable; remove the cancellation"
+        )
     gain = nominal.gain * controller.gain
     feedthrough = gain if poles.size == zeros.size else 0.0
     if abs(1.0 + feedthrough) <= 1e-12 * max(1.0, abs(feedthrough)):
@@ -843,9 +847,12 @@ def evaluate_closed_loop(
 
     Notes
     -----
-    Internal stability of the loop with DOB is checked first on the state-space
-    interconnection (:class:`qconvex.DobLoop`): (20) says nothing about an unstable
-    loop, whose gamma is reported as 0 with the reason.  Then the rows
+    Internal stability of the loop with DOB is checked first: (20) says nothing about
+    an unstable loop, whose gamma is reported as 0 with the reason.  The verdict comes
+    from the exact factorisation of the nominal loop's characteristic polynomial,
+    N^2 Nn (Dn Dc + Nn Nc) (:func:`nominal_loop_poles`), cross-checked by the
+    eigenvalues of the state-space interconnection (:func:`qconvex.loop_stability`);
+    a disagreement is reported in ``message``.  Then the rows
     A = W_SD (1 - Q) / (1 + L) and B = W_T T0 + W_T S0 Q (:class:`ClosedLoopRows`)
     go through the bracketing iteration of :func:`qconvex.evaluate` (Newton from
     above on f(u) = sup u |A|^2 + |B|^2, chords from below), on realisations in
@@ -877,8 +884,10 @@ def evaluate_closed_loop(
         notes.append("frequency-response data: evaluated at the data frequencies only; the "
                      "outer loop's internal stability is assumed")
     else:
-        stability = problem.loop(coefficients).stability()
-        stable, abscissa, verified = stability.stable, stability.spectral_abscissa, True
+        stable, abscissa, note = _internal_stability(problem, coefficients)
+        verified = True
+        if note:
+            notes.append(note)
     if not stable:
         reason = (f"the loop with DOB is not internally stable (pole with real part "
                   f"{abscissa:.6g} rad/s): (20) and (16) say nothing about it")
@@ -905,3 +914,66 @@ def evaluate_closed_loop(
         message="; ".join(notes), rows=rows,
     )
 
+
+def nominal_loop_poles(problem: ClosedLoopProblem, q_filter: object) -> NDArray[np.complex128]:
+    """The poles of the nominal loop with DOB from its exact factorisation (rad/s).
+
+    Parameters
+    ----------
+    problem : ClosedLoopProblem
+        A rational problem (Pn, C).
+    q_filter : control.TransferFunction or FilterCoefficients
+        Q = M / N.
+
+    Returns
+    -------
+    ndarray of complex
+        The roots of N (twice), the zeros of Pn and the poles of 1 / (1 + L).
+
+    Notes
+    -----
+    With P = Pn the characteristic polynomial of the loop of :class:`qconvex.DobLoop`
+    is N (N - M) Dn Dc Nn + N Nn (Nc N Nn + Dc M Dn) = N^2 Nn (Dn Dc + Nn Nc): the DOB
+    pair Q, Q Pn^-1 contributes N twice, the zeros of Pn appear as poles of Q Pn^-1,
+    and Dn Dc + Nn Nc is the outer loop.  Each factor is computed apart (N in its
+    scaled variable, the outer loop from its cascade realisation), so the verdict does
+    not depend on the conditioning of the full interconnection.
+    """
+    if problem._nominal is None or problem._loop is None:
+        raise InvalidStructureError("nominal_loop_poles needs a rational Pn and C")
+    roots = as_filter_coefficients(q_filter).poles()
+    return np.concatenate([roots, roots, problem._nominal.zeros, problem._loop.closed_loop_poles])
+
+
+def _internal_stability(problem: ClosedLoopProblem, q_filter: object) -> tuple[bool, float, str]:
+    """Internal stability of the nominal loop with DOB: (stable, max Re pole, note).
+
+    The verdict is that of the exact factorisation (:func:`nominal_loop_poles`); the
+    eigenvalues of the state-space interconnection (:func:`qconvex.loop_stability`)
+    are computed as a cross-check and a disagreement is reported in the note: for
+    filters whose poles span many decades (pole updates can push poles to 1e8 rad/s)
+    the 2n + ... states of the interconnection, with Q's poles twice, are too badly
+    conditioned for the eigenvalues (measured: a spurious pole at +35.6 rad/s on the
+    rotary flexible link with Q poles from 0.05 to 1.9e8 rad/s).
+    """
+    poles = nominal_loop_poles(problem, q_filter)
+    unstable = _unstable(poles)
+    stable = not bool(np.any(unstable))
+    abscissa = float(np.max(poles.real)) if poles.size else -math.inf
+    try:
+        cross = problem.loop(q_filter).stability()
+    except InvalidStructureError as error:
+        return stable, abscissa, f"state-space cross-check of stability not possible: {error}"
+    if cross.stable != stable:
+        return stable, abscissa, (
+            f"the state-space interconnection's eigenvalues (max Re {cross.spectral_abscissa:.4g} "
+            f"rad/s) disagree with the exact factorisation N^2 Nn (Dn Dc + Nn Nc) (max Re "
+            f"{abscissa:.4g} rad/s): they are inaccurate for this filter, whose poles span "
+            f"{_span(q_filter):.1f} decades; the factorisation decides")
+    return stable, abscissa, ""
+
+
+def _span(q_filter: object) -> float:
+    magnitudes = np.abs(as_filter_coefficients(q_filter).poles())
+    magnitudes = magnitudes[magnitudes > 0]
+    return float(np.log10(magnitudes.max() / magnitudes.min())) if magnitudes.size else 0.0

@@ -42,8 +42,8 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .closed_loop import UnstableLoopError
-from .closed_loop_problem import ClosedLoopProblem
+from .closed_loop import UnstableLoopError, _unstable
+from .closed_loop_problem import ClosedLoopProblem, nominal_loop_poles
 from .errors import InvalidStructureError
 from .qfilter import as_filter_coefficients
 from .simulation import simulate_sensor_noise, simulate_step_disturbance
@@ -145,6 +145,12 @@ class PlantFamilyReport:
         RMS and hold time (s) of the sensor noise samples.
     seed : int
         Seed of the noise.
+    state_space_consistent : bool
+        The state-space loop around Pn has the stability verdict of the exact
+        factorisation of the nominal loop (:func:`qconvex.closed_loop_problem.nominal_loop_poles`).
+        False warns that the interconnection is too badly conditioned for this Q (poles
+        spanning many decades): the per-plant stability verdicts and simulations are
+        then not reliable.
     """
 
     checks: tuple[PlantCheck, ...]
@@ -157,6 +163,7 @@ class PlantFamilyReport:
     noise_rms: float
     noise_sample_time: float
     seed: int
+    state_space_consistent: bool = True
 
     @property
     def all_stable(self) -> bool:
@@ -214,6 +221,10 @@ class PlantFamilyReport:
             + (f"; delay {self.delay:.3g} s (Pade {self.pade_order} in the state-space checks)"
                if self.delay else "")
         )
+        if not self.state_space_consistent:
+            lines.append("WARNING: the state-space loop around Pn disagrees with the exact "
+                         "factorisation of its characteristic polynomial: the stability verdicts "
+                         "and simulations above are numerically unreliable for this Q")
         return "\n".join(lines)
 
     def __repr__(self) -> str:
@@ -354,7 +365,12 @@ def check_plant_family(
             coverage=coverage, disturbance_peak=figures[0], disturbance_rms=figures[1],
             noise_peak=figures[2], noise_rms=figures[3],
         ))
+    consistent = True
+    if coefficients is not None:
+        exact = not bool(np.any(_unstable(nominal_loop_poles(problem, coefficients))))
+        consistent = problem.loop(coefficients).is_stable() == exact
     return PlantFamilyReport(
+        state_space_consistent=consistent,
         checks=tuple(checks), with_observer=coefficients is not None, delay=float(delay),
         pade_order=pade_order if delay > 0 else 0, grid_size=int(omega.size), duration=span,
         disturbance_amplitude=float(disturbance_amplitude), noise_rms=float(noise_rms),
