@@ -23,6 +23,23 @@ Two kinds of derived weights (:func:`derive_weights`):
   methods (``method="socp"``) use them directly (no fit, no fitting error, but (29)
   is then only defined at the grid frequencies).
 
+What the route through (29) guarantees
+--------------------------------------
+For a Q with value gamma in (29): |W_TD Q| < 1 gives (16) through (22)-(25), and
+gamma |W_C (1 - Q)| < 1 gives gamma |W_SD S| < 1, (19) through (27)-(28): the paper's
+claim, separately for the two rows.  The stacked (20) at the same gamma is not implied
+in general.  With a = |W_T T0|, x = |W_TD Q|, y = gamma |W_C (1 - Q)| (x^2 + y^2 <= 1)
+and the margin m of both inequalities,
+
+    |W_T T| <= a + |W_T S0| |Q| <= a + (1 - a) x / (1 + m),    gamma |W_SD S| <= y / (1 + m),
+
+so (20) holds at gamma wherever (y / (1 + m))^2 + (a + (1 - a) x / (1 + m))^2 <= 1 for
+every such (x, y); at x = 0, y = 1 this asks a^2 <= 1 - 1 / (1 + m)^2 (a <= 0.417 for
+m = 0.1), and intermediate (x, y) ask more.  The triangle inequality (22) is rarely
+tight, and on the built-in cases every (29) design measured had a gamma of (20) above
+its gamma of (29) (``benchmarks/closed_loop_table.py``); the tests check both the
+separate claim and this measurement.
+
 E is evaluated as (1 - |W_T T0|) / |W_T S0| from the exact factors of the closed-loop
 rows (:class:`qconvex.closed_loop_problem.ClosedLoopRows`), so the integrators of L
 and W_SD cancel analytically and nothing is lost where |L| is large.
