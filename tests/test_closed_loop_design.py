@@ -26,6 +26,8 @@ from qconvex import (
     InnerLoopProblem,
     InvalidWeightError,
     Structure,
+    check_performance_weight,
+    check_robustness_weight,
     design,
     evaluate,
     frequency_data_weight,
@@ -68,6 +70,20 @@ def sufficient_fixed(problem, derived):
 @pytest.fixture(scope="module")
 def direct_fixed(problem):
     return design(problem, STRUCTURE, "socp", **FIXED)
+
+
+def test_derived_weights_of_the_joint_satisfy_23_and_27(joint, problem, derived):
+    """Certified on continuous frequency (weight_fitting) and, independently, on a dense
+    grid with the closed-loop module's E(w) of (23) and |W_SD / (1 + L)| of (27)."""
+    assert derived.certified
+    omega = np.logspace(-4, 7, 200001)
+    robust = check_robustness_weight(joint.nominal_plant, joint.controller, joint.uncertainty_weight,
+                                     derived.problem.robustness_weight, omega)
+    perform = check_performance_weight(joint.nominal_plant, joint.controller,
+                                       joint.sensitivity_weight(Q_ORDER),
+                                       derived.problem.performance_weight, omega)
+    assert robust.worst_ratio <= 1 / 1.1 * (1 + 1e-9)
+    assert perform.worst_ratio <= 1 / 1.1 * (1 + 1e-9)
 
 
 def test_sufficiency_of_29_socp(problem, sufficient_fixed):
