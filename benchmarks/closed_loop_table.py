@@ -24,7 +24,8 @@ method the table prints:
 * time: seconds of the design (weight derivation included for the (29) routes).
 
 Methods: ``binomial`` (classical, n = k + q only, through (29)); ``hinf`` (the
-paper's H-infinity synthesis through (29), full order; the order column says it);
+paper's H-infinity synthesis through (29), full order; the order column says it;
+"reduced": balanced truncation to n and re-verification, for n > k + q);
 ``socp (29) fit``: the SOCP on (29) with the certified rational weights of
 :mod:`qconvex.derived_weights`; ``socp (29) data``: the SOCP on (29) with the bound
 data 1.1/E and 1.1 |W_SD S0| as weights; ``socp (20)``: the direct SOCP of (20);
@@ -58,7 +59,7 @@ def row(name, problem, case, result, baseline, elapsed):
         if family.worst_disturbance_peak is not None else float("nan")
     n_ratio = family.worst_noise_rms / baseline.worst_noise_rms \
         if family.worst_noise_rms is not None else float("nan")
-    print(f"  {name:<22} {result.coefficients.order:>2} {result.gamma:>10.4g} {inner:>10} "
+    print(f"  {name:<24} {result.coefficients.order:>2} {result.gamma:>10.4g} {inner:>10} "
           f"{result.robust_stability_norm:>8.4f} {family.stable_count:>3}/{len(family.checks):<3} "
           f"{family.worst_small_gain:>7.3f} {attenuation.sensitivity_db:>7.1f} "
           f"{attenuation.observer_db:>7.1f} {d_ratio:>7.3f} {n_ratio:>7.3f} {elapsed:>6.1f}")
@@ -86,7 +87,7 @@ def run_case(name: str) -> None:
     print(f"    without DOB: {baseline.stable_count}/{len(baseline.checks)} stable, worst d peak "
           f"{baseline.worst_disturbance_peak:.4g}, worst n rms {baseline.worst_noise_rms:.4g}")
     k = case.relative_degree
-    header = (f"  {'method':<22} {'n':>2} {'gamma(20)':>10} {'gamma(29)':>10} {'||W_T T||':>8} "
+    header = (f"  {'method':<24} {'n':>2} {'gamma(20)':>10} {'gamma(29)':>10} {'||W_T T||':>8} "
               f"{'stable':>7} {'max|dT|':>7} {'|S| dB':>7} {'|1-Q|dB':>7} {'d peak':>7} "
               f"{'n rms':>7} {'time':>6}")
     for extra in (0, 2):
@@ -97,8 +98,11 @@ def run_case(name: str) -> None:
         runs = []
         if extra == 0:
             runs.append(("binomial (29) fit", "binomial", dict(weights=fitted), fit_time))
+        runs.append(("hinf (29) fit", "hinf", dict(weights=fitted), fit_time))
+        if extra > 0:
+            runs.append(("hinf (29) fit, reduced", "hinf", dict(weights=fitted, reduce_order=True),
+                         fit_time))
         runs += [
-            ("hinf (29) fit", "hinf", dict(weights=fitted), fit_time),
             ("socp (29) fit", "socp", dict(formulation="sufficient", weights=fitted), fit_time),
             ("socp (29) data", "socp", dict(formulation="sufficient", weights=data), data_time),
             ("socp (20)", "socp", {}, 0.0),
@@ -109,7 +113,7 @@ def run_case(name: str) -> None:
             try:
                 result = qc.design(problem, structure, method, **options)
             except qc.QconvexError as error:
-                print(f"  {label:<22} failed: {type(error).__name__}: {str(error)[:90]}")
+                print(f"  {label:<24} failed: {type(error).__name__}: {str(error)[:90]}")
                 continue
             elapsed = time.perf_counter() - start + extra_time
             row(label, problem, case, result, baseline, elapsed)
