@@ -173,6 +173,9 @@ def test_formulation_and_option_errors(problem, derived):
         design(problem, STRUCTURE, "socp2")
     with pytest.raises(TypeError, match=r"design\(method='socp'\) got unknown option\(s\) \['bandwith'\]"):
         design(problem, STRUCTURE, "socp", bandwith=3.0)
+    with pytest.raises(ValueError, match=r"poles='hinf' takes the poles of the H-infinity Q of \(29\); "
+                                         r"the closed-loop rows of \(20\) have a constant part"):
+        design(problem, STRUCTURE, "socp", poles="hinf")
     with pytest.raises(InvalidWeightError, match=r"method 'hinf' needs rational weights W_TD, W_C, but "
                                                  r"the derived weights are frequency data"):
         design(problem, Structure(3, 2, 1), "hinf", weights=dict(kind="data", points=200))
