@@ -12,9 +12,12 @@ method the table prints:
 * gamma(29): for the routes through (29), the verified gamma of (29) on the derived
   weights (the figure the route optimised);
 * ||W_T T||: ||W_T T||_inf of (16) (< 1: robustly stable for every |Delta| <= |W_T|);
-* stable: loops with DOB internally stable over the case's perturbation set (delay by
-  its Pade approximant of order 6), and max|dT|: the worst small-gain figure
-  max_w |Delta_i(jw) T(jw)| of (14) over the set (exact delay, 2000-point grid);
+* stable: loops with DOB internally stable over the case's perturbation set, by the
+  Nyquist criterion with the exact delay (qconvex.plant_family); a "*" marks a filter
+  for which the state-space eigenvalues (Pade delay of order 6) disagree for some
+  plant (their step/noise figures are then missing: "nan"); max|dT|: the worst
+  small-gain figure max_w |Delta_i(jw) T(jw)| of (14) over the set (exact delay,
+  2000-point grid);
 * |S| dB: 20 log10 |S(j w_d)| of (18) at w_d = w_c / 10 (w_c: crossover of L), the
   attenuation of a low-frequency input disturbance relative to the open plant;
   |1-Q| dB: 20 log10 |1 - Q(j w_d)|, what the DOB adds to the loop without it;
@@ -60,7 +63,8 @@ def row(name, problem, case, result, baseline, elapsed):
     n_ratio = family.worst_noise_rms / baseline.worst_noise_rms \
         if family.worst_noise_rms is not None else float("nan")
     print(f"  {name:<24} {result.coefficients.order:>2} {result.gamma:>10.4g} {inner:>10} "
-          f"{result.robust_stability_norm:>8.4f} {family.stable_count:>3}/{len(family.checks):<3} "
+          f"{result.robust_stability_norm:>8.4f} {family.stable_count:>3}/{len(family.checks):<2}"
+          f"{'*' if family.disagreements else ' '} "
           f"{family.worst_small_gain:>7.3f} {attenuation.sensitivity_db:>7.1f} "
           f"{attenuation.observer_db:>7.1f} {d_ratio:>7.3f} {n_ratio:>7.3f} {elapsed:>6.1f}")
     return result

@@ -29,6 +29,7 @@ from qconvex import (
 )
 from qconvex.cases import load_case
 from qconvex.closed_loop_problem import nominal_loop_poles
+from qconvex.plant_family import nyquist_unstable_poles
 
 s = control.tf("s")
 J, KP, TAU = 0.5, 2.0, 0.05
@@ -207,3 +208,30 @@ def test_report_warns_when_the_state_space_loop_is_unreliable(problem):
     assert "disagree with the exact factorisation" in evaluation.message
     good = check_plant_family(problem, Q, [PN], duration=1.0)
     assert good.state_space_consistent and "WARNING" not in good.summary()
+
+
+def test_nyquist_count_matches_the_delay_quasi_polynomial(problem):
+    """P = Pn e^(-s theta): chi(s) = tau J s^2 + e^(-s theta) ((Kp tau + J) s + Kp).  A root
+    pair crosses the imaginary axis at w_c with (tau J w_c^2)^2 = Kp^2 + ((Kp tau + J) w_c)^2,
+    for theta_k = (atan2((Kp tau + J) w_c, Kp) + 2 pi k) / w_c: 0, 2 then 4 unstable poles."""
+    b = KP * TAU + J
+    w2 = (b**2 + math.sqrt(b**4 + 4 * (TAU * J) ** 2 * KP**2)) / (2 * (TAU * J) ** 2)
+    wc = math.sqrt(w2)
+    first = math.atan2(b * wc, KP) / wc
+    second = first + 2 * math.pi / wc
+    for theta, expected in ((0.5 * first, 0), (1.5 * first, 2), (0.5 * (first + second), 2),
+                            (1.05 * second, 4)):
+        assert nyquist_unstable_poles(problem, Q, PN, delay=theta) == expected
+    # without a delay: the state-space verdict, and the criterion for the loop without DOB
+    assert nyquist_unstable_poles(problem, Q, PN / 1.3) == 0
+    assert nyquist_unstable_poles(problem, None, PN, delay=1.5 * first) == 0
+    # P with an unstable pole that Pn lacks: Delta is unstable, the criterion does not apply
+    assert nyquist_unstable_poles(problem, Q, PN * 2 / (s - 1)) is None
+
+
+def test_family_verdicts_agree_where_the_state_space_is_reliable(problem):
+    report = check_plant_family(problem, Q, [PN, -PN, PN * control.tf(*control.pade(0.1, 8))],
+                                labels=["nominal", "flip", "delay"], duration=1.0)
+    assert report.disagreements == 0
+    assert [c.internally_stable for c in report.checks] == [True, False, False]
+    assert report.checks[1].unstable_poles >= 1

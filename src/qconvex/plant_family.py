@@ -5,10 +5,18 @@ The weights of (15) and (20) describe the plant family only through the bound
 themselves (for example the elastic models whose rigid-body part is Pn, with their
 parameter perturbations and a transport delay).  For each plant P_i:
 
-* **internal stability** of the loop with DOB around P_i (:class:`qconvex.DobLoop`,
-  eigenvalues of the state-space interconnection); a delay e^(-s Td) is replaced by
-  its Pade approximant of order ``pade_order`` (all-pass, so |P_i| is exact and only
-  the phase above about ``pade_order / Td`` rad/s is approximated);
+* **internal stability** of the loop with DOB around P_i, by the Nyquist criterion
+  with the exact delay: with P_i = Pn (1 + Delta_i) and Delta_i stable (P_i has no
+  unstable pole that Pn does not share), the loop is the nominal loop (internally
+  stable, :func:`qconvex.closed_loop_problem.nominal_loop_poles`) closed by Delta_i
+  around T (Fig. 2), so its unstable poles are the clockwise encirclements of the
+  origin by 1 + T(jw) Delta_i(jw) (:func:`nyquist_unstable_poles`).  As a cross-check
+  (and the verdict when the criterion does not apply), the eigenvalues of the
+  state-space interconnection (:class:`qconvex.DobLoop`), with the delay replaced by
+  its Pade approximant of order ``pade_order`` (all-pass: |P_i| exact, the phase
+  approximated above about ``pade_order / Td`` rad/s).  The two are reported apart:
+  for filters with poles spanning many decades the interconnection's eigenvalues are
+  not reliable (measured: spurious unstable poles for a Q with a pole at 7e9 rad/s);
 * **robust stability (14)**: max_w |Delta_i(jw) T(jw)| on a dense frequency grid, with
   the exact delay, Delta_i = P_i e^(-jw Td) / Pn - 1 (11) and T the nominal T of (13).
   Below 1 means the small-gain condition (14) holds for this perturbation on the
@@ -42,7 +50,7 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .closed_loop import UnstableLoopError, _unstable
+from .closed_loop import UnstableLoopError, _factors, _roots, _unstable
 from .closed_loop_problem import ClosedLoopProblem, nominal_loop_poles
 from .errors import InvalidStructureError
 from .qfilter import as_filter_coefficients
@@ -53,6 +61,7 @@ __all__ = [
     "PlantCheck",
     "PlantFamilyReport",
     "check_plant_family",
+    "nyquist_unstable_poles",
     "Attenuation",
     "low_frequency_attenuation",
     "DEFAULT_PADE_ORDER",
@@ -72,6 +81,20 @@ DURATION_PERIODS = 5.0
 NOISE_BANDWIDTH_FACTOR = 100.0
 #: Default attenuation frequency w_d as a fraction of the crossover frequency w_c.
 ATTENUATION_FRACTION = 0.1
+#: Largest step of arg(1 + T Delta) between neighbouring sweep points (rad).
+NYQUIST_MAX_STEP = math.pi / 8
+#: Bisection rounds of the Nyquist sweep.
+NYQUIST_REFINEMENTS = 40
+#: Decades the Nyquist sweep starts below the grid.
+NYQUIST_LOW_DECADES = 3.0
+#: Relative distance at which an unstable pole of P counts as shared by Pn.
+NYQUIST_POLE_MATCH = 1e-9
+#: Largest distance of the encirclement count from an integer.
+NYQUIST_INTEGER_TOLERANCE = 0.05
+#: Roots with damping below this get extra sweep points around their frequency.
+RESONANCE_DAMPING = 0.3
+#: Offsets (in units of zeta |r|) of those points.
+RESONANCE_OFFSETS = (-4.0, -2.0, -1.0, -0.5, 0.0, 0.5, 1.0, 2.0, 4.0)
 
 
 @dataclass(frozen=True, repr=False)
@@ -83,10 +106,17 @@ class PlantCheck:
     label : str
         The plant's name.
     internally_stable : bool
-        The loop with DOB (or without, when the report has no Q) around the plant
-        (delay by its Pade approximant) is internally stable.
+        The loop with DOB (or without, when the report has no Q) around the plant is
+        internally stable: the Nyquist verdict (exact delay) when it applies, else the
+        state-space one.
+    unstable_poles : int or None
+        Closed-loop poles in the right half plane by the Nyquist criterion (None when
+        it does not apply: Delta unstable, nominal loop unstable, or the sweep could
+        not be resolved).
+    state_space_stable : bool
+        The verdict of the state-space interconnection (Pade delay).
     spectral_abscissa : float
-        Largest real part of its closed-loop poles (rad/s).
+        Largest real part of the state-space closed-loop poles (rad/s).
     small_gain_peak : float
         max over the grid of |Delta(jw) T(jw)|, (14) (exact delay).
     small_gain_frequency : float
@@ -102,6 +132,8 @@ class PlantCheck:
 
     label: str
     internally_stable: bool
+    unstable_poles: int | None
+    state_space_stable: bool
     spectral_abscissa: float
     small_gain_peak: float
     small_gain_frequency: float
@@ -115,6 +147,11 @@ class PlantCheck:
     def small_gain_holds(self) -> bool:
         """max |Delta T| < 1 on the grid: (14) for this perturbation."""
         return self.small_gain_peak < 1.0
+
+    @property
+    def verdicts_agree(self) -> bool:
+        """The Nyquist and state-space verdicts agree (True when Nyquist does not apply)."""
+        return self.unstable_poles is None or (self.unstable_poles == 0) == self.state_space_stable
 
     def __repr__(self) -> str:
         return (f"PlantCheck({self.label!r}, stable={self.internally_stable}, "
@@ -176,6 +213,11 @@ class PlantFamilyReport:
         return sum(check.internally_stable for check in self.checks)
 
     @property
+    def disagreements(self) -> int:
+        """Plants whose Nyquist and state-space stability verdicts differ."""
+        return sum(not check.verdicts_agree for check in self.checks)
+
+    @property
     def small_gain_holds(self) -> bool:
         """(14) holds on the grid for every plant."""
         return all(check.small_gain_holds for check in self.checks)
@@ -207,8 +249,9 @@ class PlantFamilyReport:
                   f"{'d peak':>10} {'d rms':>10} {'n peak':>10} {'n rms':>10}")
         lines = [header, "-" * len(header)]
         for check in self.checks:
+            verdict = ("yes" if check.internally_stable else "NO") + ("" if check.verdicts_agree else "*")
             lines.append(
-                f"{check.label[:22]:<22} {'yes' if check.internally_stable else 'NO':>6} "
+                f"{check.label[:22]:<22} {verdict:>6} "
                 f"{check.small_gain_peak:>9.4g} {_number(check.coverage):>9} "
                 f"{_number(check.disturbance_peak):>10} {_number(check.disturbance_rms):>10} "
                 f"{_number(check.noise_peak):>10} {_number(check.noise_rms):>10}"
@@ -221,6 +264,10 @@ class PlantFamilyReport:
             + (f"; delay {self.delay:.3g} s (Pade {self.pade_order} in the state-space checks)"
                if self.delay else "")
         )
+        if self.disagreements:
+            lines.append(f"WARNING: for {self.disagreements} plant(s) the state-space eigenvalues "
+                         "contradict the Nyquist criterion (exact delay), which decides; their "
+                         "simulations are missing or unreliable")
         if not self.state_space_consistent:
             lines.append("WARNING: the state-space loop around Pn disagrees with the exact "
                          "factorisation of its characteristic polynomial: the stability verdicts "
@@ -342,6 +389,9 @@ def check_plant_family(
     weight = np.abs(problem.uncertainty_weight(1j * omega)) if not isinstance(
         problem.uncertainty_weight, control.FrequencyResponseData) else None
     pade = _pade(delay, pade_order) if delay > 0 else None
+    nominal_poles = problem.outer_closed_loop_poles if coefficients is None \
+        else nominal_loop_poles(problem, coefficients)
+    nominal_stable = not bool(np.any(_unstable(nominal_poles)))
     checks = []
     for name, plant in zip(names, plants):
         error = plant(1j * omega) * np.exp(-1j * omega * delay) / nominal - 1.0
@@ -350,6 +400,10 @@ def check_plant_family(
         coverage = None if weight is None else float(np.max(np.abs(error) / weight))
         loop = problem.loop(coefficients, plant if pade is None else plant * pade)
         stability = loop.stability()
+        unstable_poles = None
+        if nominal_stable:
+            unstable_poles = nyquist_unstable_poles(problem, coefficients, plant, delay, omega)
+        stable = stability.stable if unstable_poles is None else unstable_poles == 0
         figures: list[float | None] = [None] * 4
         if stability.stable:
             try:
@@ -359,16 +413,13 @@ def check_plant_family(
             except UnstableLoopError:  # pragma: no cover - stability was checked above
                 pass
         checks.append(PlantCheck(
-            label=str(name), internally_stable=stability.stable,
-            spectral_abscissa=stability.spectral_abscissa,
+            label=str(name), internally_stable=stable, unstable_poles=unstable_poles,
+            state_space_stable=stability.stable, spectral_abscissa=stability.spectral_abscissa,
             small_gain_peak=float(small_gain[peak]), small_gain_frequency=float(omega[peak]),
             coverage=coverage, disturbance_peak=figures[0], disturbance_rms=figures[1],
             noise_peak=figures[2], noise_rms=figures[3],
         ))
-    consistent = True
-    if coefficients is not None:
-        exact = not bool(np.any(_unstable(nominal_loop_poles(problem, coefficients))))
-        consistent = problem.loop(coefficients).is_stable() == exact
+    consistent = problem.loop(coefficients).is_stable() == nominal_stable
     return PlantFamilyReport(
         state_space_consistent=consistent,
         checks=tuple(checks), with_observer=coefficients is not None, delay=float(delay),
@@ -376,6 +427,118 @@ def check_plant_family(
         disturbance_amplitude=float(disturbance_amplitude), noise_rms=float(noise_rms),
         noise_sample_time=hold, seed=int(seed),
     )
+
+
+def nyquist_unstable_poles(
+    problem: ClosedLoopProblem,
+    q_filter: object | None,
+    plant: object,
+    delay: float = 0.0,
+    frequencies: ArrayLike | None = None,
+) -> int | None:
+    """Unstable closed-loop poles of the loop with DOB around a plant, by the Nyquist criterion.
+
+    Parameters
+    ----------
+    problem : ClosedLoopProblem
+        Pn and C (rational); the nominal loop with this Q must be internally stable.
+    q_filter : control.TransferFunction, FilterCoefficients or None
+        Q (None: the loop without DOB, T = T0).
+    plant : control.TransferFunction or control.StateSpace
+        The true plant P (delay-free rational part).
+    delay : float, optional
+        Td >= 0 (s): the plant is P e^(-s Td), exactly.
+    frequencies : array_like, optional
+        Starting grid of the sweep (refined as needed); default: the grid of
+        :func:`check_plant_family`.
+
+    Returns
+    -------
+    int or None
+        The number of closed-loop poles with Re >= 0; None when the criterion does
+        not apply (P has an unstable pole that Pn does not share, so Delta is
+        unstable) or the sweep could not be resolved (a step of arg(1 + T Delta)
+        stayed above pi / 8 after ``NYQUIST_REFINEMENTS`` bisections, 1 + T Delta
+        passed through 0, or |T Delta| >= 1 at the top of the sweep).
+
+    Notes
+    -----
+    With P = Pn (1 + Delta) the loop of Fig. 2 is the internally stable nominal loop
+    with Delta closed around T (13); for stable Delta its unstable poles are the zeros
+    of 1 + T Delta in the closed right half plane, i.e. the clockwise encirclements of
+    the origin by 1 + T(jw) Delta(jw) as w runs over the real axis:
+    Z = -(change of arg over w in [0, inf)) / pi by conjugate symmetry.  The sweep
+    runs from three decades below the grid (arg at w = 0 is 0 or pi) to where
+    |T Delta| < 1 (beyond it 1 + T Delta cannot encircle the origin, whatever the
+    delay's phase does), and adds points around every lightly damped pole and zero
+    of P, Pn, C and Q so that no resonance is stepped over.
+    """
+    if problem.is_frequency_data:
+        raise InvalidStructureError("nyquist_unstable_poles needs a rational Pn and C")
+    coefficients = None if q_filter is None else as_filter_coefficients(q_filter)
+    nominal = problem._nominal
+    assert nominal is not None and problem._loop is not None
+    factors = _factors(plant, "plant P")
+    shared = nominal.poles[_unstable(nominal.poles)].tolist()
+    for pole in factors.poles[_unstable(factors.poles)]:
+        match = [i for i, other in enumerate(shared)
+                 if abs(other - pole) <= NYQUIST_POLE_MATCH * max(abs(pole), 1.0)]
+        if not match:
+            return None  # Delta = P / Pn - 1 has this unstable pole
+        shared.pop(match[0])
+
+    def return_difference(w: NDArray[np.float64]) -> NDArray[np.complex128]:
+        gain = problem.loop_gain(w)
+        q_values = 0.0 if coefficients is None else coefficients.response(w)
+        complementary = (gain + q_values) / (1.0 + gain)
+        error = factors.response(w) * np.exp(-1j * w * delay) / nominal.response(w) - 1.0
+        return 1.0 + complementary * error
+
+    roots = [factors.poles, factors.zeros, nominal.poles, nominal.zeros,
+             problem._loop.poles, problem._loop.zeros, problem._loop.closed_loop_poles]
+    if coefficients is not None:
+        roots += [coefficients.poles(), _roots(coefficients.numerator)]
+    base = validate_frequencies(frequencies, "frequencies") if frequencies is not None \
+        else _grid(problem, coefficients, None)
+    omega = np.unique(np.concatenate([
+        np.logspace(math.log10(base[0]) - NYQUIST_LOW_DECADES, math.log10(base[0]), 31), base,
+        _resonance_points(np.concatenate(roots)),
+    ]))
+    omega = omega[(omega > 0) & np.isfinite(omega)]
+    values = return_difference(omega)
+    for _ in range(NYQUIST_REFINEMENTS):
+        if np.any(values == 0.0):
+            return None
+        steps = np.abs(np.angle(values[1:] / values[:-1]))
+        bad = np.flatnonzero(steps > NYQUIST_MAX_STEP)
+        if bad.size == 0:
+            break
+        middle = np.sqrt(omega[bad] * omega[bad + 1])
+        omega = np.insert(omega, bad + 1, middle)
+        values = np.insert(values, bad + 1, return_difference(middle))
+    else:
+        return None
+    if not abs(values[-1] - 1.0) < 1.0:
+        return None  # |T Delta| >= 1 at the top: the tail could still encircle
+    # arg from w = 0 (1 + T Delta real there: arg 0 or pi) to the first point, along
+    # the sweep, and from the last point to w = inf (where 1 + T Delta -> 1)
+    head = float(np.angle(values[0] / np.sign(values[0].real)))
+    change = head + float(np.sum(np.angle(values[1:] / values[:-1]))) - float(np.angle(values[-1]))
+    count = -change / math.pi
+    rounded = int(round(count))
+    if abs(count - rounded) > NYQUIST_INTEGER_TOLERANCE:
+        return None
+    return max(rounded, 0)
+
+
+def _resonance_points(roots: NDArray[np.complex128]) -> NDArray[np.float64]:
+    """Frequencies around the lightly damped roots: |r| (1 + zeta k), k in RESONANCE_OFFSETS."""
+    roots = roots[np.abs(roots) > 0]
+    magnitude = np.abs(roots)
+    damping = np.abs(roots.real) / magnitude
+    light = damping < RESONANCE_DAMPING
+    points = magnitude[light, None] * (1.0 + damping[light, None] * np.asarray(RESONANCE_OFFSETS)[None, :])
+    return points[points > 0].ravel()
 
 
 def _grid(problem: ClosedLoopProblem, coefficients, frequencies: ArrayLike | None) -> NDArray[np.float64]:
