@@ -30,7 +30,7 @@ import numpy as np
 from ..errors import InfeasibleError, QconvexError, SolverError, TimeLimitError
 from ..families import FAMILIES, family_denominator
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import InnerLoopProblem, StackedProblem
 from ..results import GammaBracket, RouteDetails, Status
 from ..structure import Structure
 from ..convex.certificate import FixedPoleResult, FixedPoleSettings, design_fixed_poles
@@ -216,6 +216,8 @@ class ConvexRouteOptions(Route):
         True).  When their design is within ``tolerance`` of the certified
         H-infinity bound, no family can do better and the bandwidth search is
         skipped; when the H-infinity route fails, the families alone are used.
+        Not used for the closed-loop rows of (20) (their constant part W_T T0 is
+        outside the H-infinity synthesis of (29)).
     pole_updates : int, optional
         Bound on the convex-concave pole updates (default: see Notes).
     trust_radius : float, optional
@@ -344,7 +346,7 @@ class ConvexRouteOptions(Route):
         return DEFAULT_POLE_UPDATES if self.poles is None and self.denominator is None else 0
 
 
-def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structure: Structure,
+def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
                  deadline: Deadline) -> PoleChoice:
     """Fix or search the denominator and return the certified SOCP design at it.
 
@@ -374,6 +376,13 @@ def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structu
         result = design_fixed_poles(problem, start, settings, deadline)
         solves += result.n_solves
     elif options.poles == HINF_POLES:
+        if problem.robustness_offset is not None:
+            raise ValueError(
+                "poles='hinf' takes the poles of the H-infinity Q of (29); the closed-loop rows "
+                "of (20) have a constant part W_T T0 that synthesis does not see.  Give the "
+                "poles explicitly (e.g. design(problem, structure, 'hinf').details) or use "
+                "poles=None"
+            )
         source = "hinf"
         start_poles = hinf_poles(problem, structure, deadline)
         hinf_note, limit_upper = _describe(start_poles), start_poles.upper
@@ -397,7 +406,10 @@ def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structu
         solves += result.n_solves
     else:
         candidate = None
-        if options.poles is None and options.hinf_start:
+        # the H-infinity synthesis solves rows W_A (1 - Q), W_B Q without a constant
+        # part: for the closed-loop rows of (20) (c = W_T T0) neither its poles nor its
+        # bound belong to the problem, so the families start alone
+        if options.poles is None and options.hinf_start and problem.robustness_offset is None:
             candidate, hinf_gamma, hinf_note, limit_upper = _hinf_candidate(
                 problem, structure, settings, deadline)
             if candidate is not None:
@@ -411,7 +423,7 @@ def choose_poles(options: ConvexRouteOptions, problem: InnerLoopProblem, structu
             result, source, family, bandwidth, scan_b, scan_g, spent = _family_start(
                 options, problem, structure, deadline, candidate)
             solves += spent
-    _raise_without_filter(result, structure)
+    _raise_without_filter(result, structure, problem)
     path: tuple[float, ...] = (result.verified_gamma,)
     updates = options.number_of_updates()
     status, message = result.status, result.message
@@ -466,7 +478,7 @@ def _hinf_candidate(problem: InnerLoopProblem, structure: Structure, settings: F
     return result, result.verified_gamma, note, start_poles.upper
 
 
-def _family_start(options: ConvexRouteOptions, problem: InnerLoopProblem, structure: Structure,
+def _family_start(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
                   deadline: Deadline, candidate: FixedPoleResult | None) -> tuple:
     """Bandwidth search over the families; the better of its winner and ``candidate``.
 
@@ -489,7 +501,8 @@ def _family_start(options: ConvexRouteOptions, problem: InnerLoopProblem, struct
             return candidate, "hinf start", None, None, (), (), solves
         raise InfeasibleError(
             f"no bandwidth of the families {families} gives a filter of {structure} with "
-            "||W_TD Q||_inf < 1 on the grid; give poles explicitly or relax W_TD",
+            f"||{problem.ROW_LABELS[1]}||_inf < 1 on the grid; give poles explicitly or "
+            f"relax {problem.WEIGHT_LABELS[1]}",
             bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
         )
     start = ScaledFilter.from_denominator(
@@ -503,15 +516,17 @@ def _family_start(options: ConvexRouteOptions, problem: InnerLoopProblem, struct
     return result, "bandwidth search", best.family, best.bandwidth, *scan, solves
 
 
-def _raise_without_filter(result: FixedPoleResult, structure: Structure) -> None:
+def _raise_without_filter(result: FixedPoleResult, structure: Structure,
+                          problem: StackedProblem) -> None:
     """Raise the typed error of a fixed-pole design that found no feasible filter."""
     if result.coefficients is not None and result.verified_gamma > 0.0:
         return
     bracket = GammaBracket(0.0, result.upper)
     if result.status is Status.INFEASIBLE:
         raise InfeasibleError(
-            f"for the given poles no filter of {structure} has ||W_TD Q||_inf < 1 on the "
-            f"grid ({result.message}); move the poles (e.g. a lower bandwidth) or relax W_TD",
+            f"for the given poles no filter of {structure} has ||{problem.ROW_LABELS[1]}||_inf < 1 "
+            f"on the grid ({result.message}); move the poles (e.g. a lower bandwidth) or relax "
+            f"{problem.WEIGHT_LABELS[1]}",
             bracket=bracket, status=Status.INFEASIBLE,
         )
     if result.status is Status.TIME_LIMIT:
@@ -546,8 +561,12 @@ class SocpRoute(ConvexRouteOptions):
 
     name: ClassVar[str] = "socp"
 
-    def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
-        """Choose or fix the poles, solve and certify; see the module docstring."""
+    def solve(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
+        """Choose or fix the poles, solve and certify; see the module docstring.
+
+        ``problem`` is (29) or any other stacked problem (the closed-loop rows of
+        (20) are solved directly this way).
+        """
         choice = choose_poles(self, problem, structure, deadline)
         result = choice.result
         note = "" if result.certified else (
