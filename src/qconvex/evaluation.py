@@ -32,24 +32,34 @@ s^(q+1) R(s) / N(s) with the integrators of W_C cancelled exactly.  The reported
 
 For frequency-data weights the problem is only defined at the data frequencies and
 the same quantities are computed there (``exact`` is False).
+
+The iteration needs only realisations of A and B and their values at a frequency,
+so it serves every :class:`qconvex.problem.StackedProblem`: for the closed-loop
+rows of (20), A = W_SD (1 - Q) / (1 + L) and B = W_T T0 + (W_T / (1 + L)) Q, the
+constant part W_T T0 realised in parallel with the weighted Q.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidStructureError
 from .norms import NORM_TOLERANCE, hinf_norm
-from .problem import InnerLoopProblem
+from .problem import StackedProblem
 from .qfilter import FilterCoefficients, as_filter_coefficients
 from . import polynomial
-from .realization import Realization, companion, series, stack_outputs, zpk_cascade
+from .realization import Realization, companion, parallel, series, stack_outputs, zpk_cascade
 from .structure import Structure
 from .weights import RationalWeight
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem
+    from .sampled.evaluation import SampledEvaluation
 
 __all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma"]
 
@@ -160,16 +170,19 @@ def _at(value: float | None) -> str:
 
 
 def stacked_responses(
-    problem: InnerLoopProblem, q_filter: object, omega: ArrayLike
+    problem: StackedProblem, q_filter: object, omega: ArrayLike
 ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
     """W_C(jw) (1 - Q(jw)) and W_TD(jw) Q(jw) at the given frequencies, exactly.
 
     1 - Q is evaluated from (N - M) / N with its zeros at s = 0 cancelled against the
-    integrators of W_C, so the values are accurate down to w = 0.
+    integrators of W_C, so the values are accurate down to w = 0.  For a problem
+    with a constant row part c (the closed-loop form of (20)) the second row is
+    W_B Q + c.
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
+        (29) (an :class:`InnerLoopProblem`) or another stacked problem.
     q_filter : control.TransferFunction or FilterCoefficients
     omega : array_like
         Frequencies in rad/s (for frequency-data weights: data frequencies).
@@ -184,16 +197,19 @@ def stacked_responses(
     performance = problem.performance.response(omega, s_power=j0) * \
         coefficients.sensitivity_response(omega, s_power=-j0)
     robustness = problem.robustness.response(omega) * coefficients.response(omega)
+    offset = problem.robustness_offset
+    if offset is not None:
+        robustness = robustness + offset.response(omega)
     return performance, robustness
 
 
-def gridded_gamma(problem: InnerLoopProblem, q_filter: object, omega: ArrayLike) -> float:
+def gridded_gamma(problem: StackedProblem, q_filter: object, omega: ArrayLike) -> float:
     """The gamma of (29) checked only at the given frequencies (an upper bound).
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        The weights W_C and W_TD.
+    problem : StackedProblem
+        The weights W_C and W_TD (or another stacked problem).
     q_filter : control.TransferFunction or FilterCoefficients
         The filter Q = M / N.
     omega : array_like
@@ -231,18 +247,22 @@ def _sensitivity_zeros(coefficients: FilterCoefficients) -> int:
 
 
 def evaluate(
-    problem: InnerLoopProblem,
+    problem: "StackedProblem | ClosedLoopProblem",
     q_filter: object,
     *,
     tolerance: float = GAMMA_TOLERANCE,
     max_iterations: int = MAX_GAMMA_ITERATIONS,
-) -> Evaluation:
+) -> "Evaluation | ClosedLoopEvaluation | SampledEvaluation":
     """Evaluate a Q-filter on problem (29) independently of how it was designed.
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        The weights W_C and W_TD.
+    problem : StackedProblem
+        The weights W_C and W_TD of (29) (an :class:`InnerLoopProblem`), or another
+        stacked problem, || [gamma W_A (1 - Q); W_B Q + c] || < 1 (the closed-loop
+        rows of (20)).  A :class:`qconvex.ClosedLoopProblem` is evaluated by
+        :func:`qconvex.closed_loop_problem.evaluate_closed_loop` (the verified gamma of
+        (20) and ||W_T T||_inf of (16), after an internal-stability check).
     q_filter : control.TransferFunction, control.StateSpace or FilterCoefficients
         The filter Q = M / N.
     tolerance : float, optional
@@ -252,9 +272,11 @@ def evaluate(
 
     Returns
     -------
-    Evaluation
+    Evaluation or ClosedLoopEvaluation
         ``gamma`` is certified: ||[gamma W_C (1 - Q); W_TD Q]||_inf <= 1 holds on
-        continuous frequency up to the relative accuracy of AB13DD (1e-10).
+        continuous frequency up to the relative accuracy of AB13DD (1e-10).  A
+        ClosedLoopEvaluation for a ClosedLoopProblem, a SampledEvaluation for a
+        SampledProblem.
 
     Raises
     ------
@@ -264,15 +286,11 @@ def evaluate(
 
     Notes
     -----
-    A :class:`qconvex.sampled.SampledProblem` is evaluated on the unit circle by
-    :func:`qconvex.sampled.evaluate_sampled` (Q(z) with dt = Ts, or delta
-    coefficients), which returns a :class:`qconvex.sampled.SampledEvaluation`.
-
-    Notes
-    -----
     See the module docstring for the bracketing iteration (Newton from above on the
     convex function f(u), chord from below).  An unstable Q has infinite norms and
-    gamma = 0.
+    gamma = 0.  A :class:`qconvex.sampled.SampledProblem` is evaluated on the unit
+    circle by :func:`qconvex.sampled.evaluate_sampled` (Q(z) with dt = Ts, or delta
+    coefficients), which returns a :class:`qconvex.sampled.SampledEvaluation`.
 
     Examples
     --------
@@ -284,19 +302,15 @@ def evaluate(
     >>> round(result.robustness_norm, 6)
     0.045455
     """
-    sampled = _sampled_problem_type()
-    if isinstance(problem, sampled):
-        # a sampled problem (29) on the unit circle: its own evaluator, which maps it
-        # exactly to a continuous problem in the w-plane and comes back here
-        from .sampled.evaluation import evaluate_sampled
-
-        return evaluate_sampled(problem, q_filter, tolerance=tolerance, max_iterations=max_iterations)
+    if not isinstance(problem, StackedProblem):
+        return _evaluate_other(problem, q_filter, tolerance, max_iterations)
     coefficients = as_filter_coefficients(q_filter)
     n, k, q = coefficients.order, coefficients.relative_degree, coefficients.internal_model_order
+    weight_label, row_label = problem.WEIGHT_LABELS[1], problem.ROW_LABELS[1]
     if problem.robustness.excess > k:
         raise InvalidStructureError(
-            f"W_TD grows like s^{problem.robustness.excess} but the Q-filter has relative "
-            f"degree {k}: W_TD Q is improper and ||W_TD Q||_inf is infinite"
+            f"{weight_label} grows like s^{problem.robustness.excess} but the Q-filter has "
+            f"relative degree {k}: {row_label} is improper and ||{row_label}||_inf is infinite"
         )
     poles = coefficients.poles()
     abscissa = float(np.max(poles.real))
@@ -323,11 +337,7 @@ def evaluate(
     q_norm = hinf_norm(coefficients.q_realization(w0)).value
     sensitivity_norm = hinf_norm(coefficients.sensitivity_realization(w0, 0)).value
 
-    extra = max(robustness_weight.excess, 0)
-    robustness_row = series([
-        robustness_weight.realization(w0, extra_poles=extra),
-        coefficients.q_realization(w0, numerator_factor=_binomial_row(extra)),
-    ])
+    robustness_row = _robustness_realization(problem, coefficients, w0)
     robustness = hinf_norm(robustness_row)
     robustness_peak = robustness.peak_frequency * w0
     r = performance_weight.integrators
@@ -340,8 +350,8 @@ def evaluate(
         return Evaluation(
             gamma=0.0, gamma_upper=0.0, performance_norm=math.inf,
             performance_peak_frequency=0.0, binding_frequency=0.0, feasible=False,
-            message=(f"W_C has {r} integrators but 1 - Q has only {j0} zeros at s = 0: "
-                     "W_C (1 - Q) is unbounded"),
+            message=(f"{problem.WEIGHT_LABELS[0]} has {r} integrators but 1 - Q has only "
+                     f"{j0} zeros at s = 0: {problem.ROW_LABELS[0]} is unbounded"),
             **common,
         )
     performance_row = _performance_realization(performance_weight, coefficients, w0, j0)
@@ -352,7 +362,8 @@ def evaluate(
             gamma=0.0, gamma_upper=0.0, performance_norm=performance.value,
             performance_peak_frequency=performance_peak, binding_frequency=robustness_peak,
             feasible=False,
-            message=f"||W_TD Q||_inf = {robustness.value:.6g} >= 1: no gamma satisfies (29)",
+            message=(f"||{row_label}||_inf = {robustness.value:.6g} >= 1: no gamma "
+                     f"satisfies {problem.EQUATION}"),
             **common,
         )
     lower, upper, binding = _gamma_bracket(
@@ -368,6 +379,50 @@ def evaluate(
         performance_peak_frequency=performance_peak, binding_frequency=binding,
         feasible=lower > 0.0, message=message, **common,
     )
+
+
+def _evaluate_other(problem: object, q_filter: object, tolerance: float,
+                    max_iterations: int) -> "ClosedLoopEvaluation | SampledEvaluation":
+    """Evaluate a problem that is not a :class:`StackedProblem`: the closed loop (20),
+    or a sampled problem (29) on the unit circle."""
+    # imported here: closed_loop_problem and the sampled package build on this module
+    # (the closed-loop rows are a StackedProblem evaluated above; a sampled problem is
+    # mapped exactly to a continuous one in the w-plane and evaluated above)
+    from .closed_loop_problem import ClosedLoopProblem, evaluate_closed_loop
+    from .sampled.evaluation import evaluate_sampled
+    from .sampled.problem import SampledProblem
+
+    if isinstance(problem, ClosedLoopProblem):
+        return evaluate_closed_loop(problem, q_filter, tolerance=tolerance,
+                                    max_iterations=max_iterations)
+    if isinstance(problem, SampledProblem):
+        return evaluate_sampled(problem, q_filter, tolerance=tolerance, max_iterations=max_iterations)
+    raise TypeError(
+        "problem must be an InnerLoopProblem, a ClosedLoopProblem, a "
+        f"qconvex.sampled.SampledProblem or another StackedProblem, got {type(problem).__name__}"
+    )
+
+
+def _robustness_realization(
+    problem: StackedProblem, coefficients: FilterCoefficients, w0: float
+) -> Realization:
+    """Realisation in s' = s / w0 of W_B Q (+ c), W_B possibly improper by e <= k.
+
+    W_B gets e poles at s' = -1 and Q the numerator factor (s' + 1)^e; a constant
+    row part c (proper) is added in parallel.
+    """
+    weight = problem.robustness
+    assert isinstance(weight, RationalWeight)
+    extra = max(weight.excess, 0)
+    row = series([
+        weight.realization(w0, extra_poles=extra),
+        coefficients.q_realization(w0, numerator_factor=_binomial_row(extra)),
+    ])
+    offset = problem.robustness_offset
+    if offset is None:
+        return row
+    assert isinstance(offset, RationalWeight) and offset.excess <= 0
+    return parallel(row, offset.realization(w0))
 
 
 def _performance_realization(
@@ -392,20 +447,13 @@ def _performance_realization(
     return series([weight_part, filter_part])
 
 
-def _sampled_problem_type() -> type:
-    """qconvex.sampled.SampledProblem (imported here: the sampled package builds on this module)."""
-    from .sampled.problem import SampledProblem
-
-    return SampledProblem
-
-
 def _binomial_row(power: int) -> NDArray[np.float64]:
     """Ascending coefficients of (s + 1)^power."""
     return np.array([math.comb(power, i) for i in range(power + 1)], dtype=float)
 
 
 def _row_values(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     coefficients: FilterCoefficients,
     performance_row: Realization,
     robustness_row: Realization,
@@ -421,7 +469,7 @@ def _row_values(
 
 
 def _gamma_bracket(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     coefficients: FilterCoefficients,
     performance_row: Realization,
     robustness_row: Realization,
@@ -466,7 +514,7 @@ def _gamma_bracket(
 
 
 def _evaluate_on_data(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     coefficients: FilterCoefficients,
     abscissa: float,
     found: dict,

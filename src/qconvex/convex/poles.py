@@ -52,12 +52,12 @@ from ..domains import domain_of
 from ..errors import InvalidStructureError
 from ..families import FAMILIES, family_denominator
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..results import Status
 from ..structure import Structure
 from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
                           design_fixed_poles)
-from .frequency_data import affine_rows, apply_step
+from .frequency_data import affine_rows, apply_step, denominator_rows
 from .gamma_search import GammaSearchSettings, search_gamma
 from .parametrization import ScaledFilter
 from .socp import solve_peak
@@ -154,7 +154,7 @@ class BandwidthSearch:
 
 
 def bandwidth_search(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     structure: Structure,
     family: str,
     settings: FixedPoleSettings,
@@ -262,7 +262,7 @@ class PoleUpdates:
 STALL_SHRINK = 3.0
 
 
-def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: NDArray,
+def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: NDArray,
                  settings: FixedPoleSettings, search: GammaSearchSettings, trust_radius: float,
                  deadline: Deadline) -> tuple[ScaledFilter | None, int]:
     """One convex-concave step about ``current``; returns the new filter and solves."""
@@ -284,8 +284,8 @@ def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: 
 
     start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), formulation)
     stability = domain.stability_grid(frequencies, current.poles())
-    stability_rows = (affine_rows(problem, current, stability, free_denominator=True)
-                      .denominator_matrix @ transform).real
+    # rho only: the weights need not be known on the stability grid (frequency data)
+    stability_rows = (denominator_rows(current, domain.variable(stability)) @ transform).real
     result = search_gamma(
         lambda g: solve_peak(rows_t, g, settings.solver, formulation, trust_radius=trust_radius,
                              leading_row=leading, time_limit=deadline.remaining(),
@@ -308,7 +308,7 @@ def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: 
 NEAR_ACTIVE_FACTOR = 2.0
 
 
-def _near_active(problem: InnerLoopProblem, result: FixedPoleResult) -> NDArray[np.float64]:
+def _near_active(problem: StackedProblem, result: FixedPoleResult) -> NDArray[np.float64]:
     """The frequencies of ``result.active_grid`` that are near-binding for its filter."""
     omega = result.active_grid
     rows = affine_rows(problem, result.filter, omega)
@@ -317,7 +317,7 @@ def _near_active(problem: InnerLoopProblem, result: FixedPoleResult) -> NDArray[
     return omega[keep]
 
 
-def _checked_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: NDArray,
+def _checked_step(problem: StackedProblem, current: ScaledFilter, frequencies: NDArray,
                   settings: FixedPoleSettings, trust_radius: float,
                   deadline: Deadline) -> tuple[ScaledFilter | None, NDArray, int]:
     """A convex-concave step whose result holds on the base grid (cutting planes)."""
@@ -348,7 +348,7 @@ def _checked_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies:
 
 
 def update_poles(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     start: FixedPoleResult,
     settings: FixedPoleSettings,
     deadline: Deadline,
@@ -360,7 +360,7 @@ def update_poles(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
         The weights.
     start : FixedPoleResult
         A certified design (its filter is the first linearisation point).

@@ -10,9 +10,10 @@ problem).  :func:`design_sampled` then does what :func:`qconvex.design` does for
 
 1. check the structure against the problem (integrators at z = 1, |W_TD(1)| < 1)
    and the route's fixed poles (stable in the delta disc |1 + Ts p| < 1);
-2. run the route under its time limit;
-3. wrap the result as a :class:`~qconvex.sampled.DeltaFilter`, check its structure
-   (k and q exact, and n), and verify it on the unit circle
+2. run the route under its time limit and check the structure of its filter (k and
+   q exact, and n): :func:`qconvex.design.run_route`, shared with (29) and (20);
+3. wrap the result as a :class:`~qconvex.sampled.DeltaFilter` and verify it on the
+   unit circle
    (:func:`~qconvex.sampled.evaluate_sampled`; certified for rational weights, on the
    grid for grid-only problems);
 4. return a :class:`~qconvex.sampled.SampledDesign` whose ``gamma`` is that figure.
@@ -33,13 +34,10 @@ refused): it synthesises a continuous Q whose certified bound does not bound Q(z
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from ..errors import InfeasibleError, InvalidStructureError
-from ..limits import Deadline, check_time_limit
-from ..results import GammaBracket, SolverStatistics, Status
+from ..results import GammaBracket, Status
 from ..structure import Structure
 from .delta import DeltaFilter
 from .evaluation import evaluate_sampled
@@ -143,7 +141,7 @@ def design_sampled(
     >>> result.is_discrete, result.q_filter.dt == Ts, result.gamma > 0
     (True, True, True)
     """
-    from ..design import _verify_structure, make_route
+    from ..design import make_route, run_route  # the core dispatcher imports this module
 
     if not isinstance(problem, SampledProblem):
         raise TypeError(f"problem must be a SampledProblem, got {type(problem).__name__}")
@@ -158,24 +156,9 @@ def design_sampled(
     route = make_route(method, options)
     _check_fixed_poles(route, problem, structure)
     problem.check_structure(structure)
-    deadline = Deadline(check_time_limit(getattr(route, "time_limit", None)))
-    start = time.perf_counter()
-    try:
-        outcome = route.solve(problem, structure, deadline)
-    except InfeasibleError as error:
-        if error.statistics is None:
-            error.statistics = SolverStatistics(
-                time.perf_counter() - start, 0, 0, error.status or Status.INFEASIBLE, str(error)
-            )
-        raise
-    wall_time = time.perf_counter() - start
+    outcome, statistics = run_route(route, problem, structure)
     delta_filter = DeltaFilter(outcome.filter, problem.sampling_time)
-    _verify_structure(route, structure, delta_filter)
     evaluation = evaluate_sampled(problem, delta_filter)
-    statistics = SolverStatistics(
-        wall_time=wall_time, n_solves=outcome.n_solves, n_iterations=outcome.n_iterations,
-        status=outcome.status, message=outcome.message,
-    )
     if not evaluation.feasible:
         raise InfeasibleError(
             f"method {method!r} returned a sampled filter that fails verification: {evaluation.message}",

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 import scipy.optimize
@@ -110,6 +111,11 @@ class SampledProblem:
     (False, 31415.927)
     """
 
+    #: Names used in messages, as :class:`qconvex.problem.StackedProblem` declares them.
+    ROW_LABELS: ClassVar[tuple[str, str]] = ("W_C (1 - Q)", "W_TD Q")
+    WEIGHT_LABELS: ClassVar[tuple[str, str]] = ("W_C", "W_TD")
+    EQUATION: ClassVar[str] = "(29) on the unit circle"
+
     performance_weight: object
     robustness_weight: object
     sampling_time: float
@@ -165,7 +171,17 @@ class SampledProblem:
         low = min(corners) * 10.0 ** (-DATA_GRID_DECADES) if corners else FALLBACK_LOW_FRACTION * nyquist
         return sampled_grid(ts, low, self.grid_points, include=corners, include_nyquist=False)
 
-    # -- the interface shared with InnerLoopProblem ----------------------------------
+    # -- the interface of StackedProblem, read by the gridded methods ------------------
+    #
+    # SampledProblem provides what qconvex.problem.StackedProblem declares (labels,
+    # robustness_offset, data frequencies, characteristic frequencies, band) without
+    # being one: the core evaluator evaluates a StackedProblem on the imaginary axis,
+    # and hands every other problem type to its own evaluator.
+
+    @property
+    def robustness_offset(self) -> None:
+        """c of the row W_TD Q + c: None (problem (29) has c = 0)."""
+        return None
 
     @property
     def domain(self) -> SampledDomain:
@@ -190,7 +206,16 @@ class SampledProblem:
         ValueError
             If two frequency-data weights are on different grids.
         """
-        return InnerLoopProblem.data_frequencies(self)
+        grids = [w.frequencies for w in (self.performance, self.robustness) if w.is_frequency_data]
+        if not grids:
+            return None
+        if len(grids) == 2 and (grids[0].shape != grids[1].shape
+                                or not np.allclose(grids[0], grids[1], rtol=1e-12, atol=0)):
+            raise ValueError(
+                "W_C and W_TD are frequency data on different grids; resample them on one set "
+                "of frequencies below pi/Ts"
+            )
+        return grids[0].copy()
 
     def characteristic_frequencies(self) -> NDArray[np.float64]:
         """Sorted frequencies in (0, pi/Ts] that set the problem's scale.
