@@ -180,10 +180,7 @@ def section_a():
             for label, (prob, struct, extra) in {
                 "k=2": (problem, structure, {}),
                 "k=1": (problem, one_sample, {}),
-                # pole_updates=0: on main the pole update evaluates the weights on its
-                # stability grid, which frequency data cannot do (fixed on branch
-                # closedloopdesign: denominator_rows)
-                "sd k=1": (sampled_data_problem(case, q, design_grid, envelope), one_sample, {"pole_updates": 0}),
+                "sd k=1": (sampled_data_problem(case, q, design_grid, envelope), one_sample, {}),
             }.items():
                 start = time.perf_counter()
                 timed[label] = (design(prob, struct, method="socp", **extra), time.perf_counter() - start)

@@ -137,6 +137,12 @@ def test_grid_only_design_is_marked_uncertified():
     assert not result.evaluation.exact and not result.details.certified
     back = SampledDesign.from_dict(result.to_dict())
     assert np.array_equal(back.problem.data_frequencies(), problem.data_frequencies())
+    # the default search, pole updates included (their stability rows need no weight values)
+    searched = design(problem, TINY, method="socp", pole_updates=2, scan_points=5)
+    assert searched.delta_filter.is_stable and not searched.evaluation.exact
+    assert searched.details.n_pole_updates == 2
+    path = searched.details.gamma_path
+    assert all(b > a for a, b in zip(path, path[1:])) and searched.gamma == pytest.approx(path[-1], rel=1e-9)
 
 
 def test_plot_stays_below_nyquist():
