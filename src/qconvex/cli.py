@@ -8,12 +8,15 @@
   prints its summary and writes JSON and a figure.
 * ``qconvex sweep SPEC.toml``: an ablation sweep (:mod:`qconvex.sweep`); prints the
   table and writes CSV/JSON/Markdown.
+* ``qconvex compare --case all``: every method on the built-in cases
+  (:mod:`qconvex.compare`); writes comparison.md/.csv/.json and one figure per case.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 from typing import Sequence
 
@@ -151,6 +154,33 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compare(args: argparse.Namespace) -> int:
+    from .compare import DEFAULT_VARIANTS, compare
+
+    cases = list(CASE_NAMES) if "all" in args.case else args.case
+    unknown = sorted(set(cases) - set(CASE_NAMES))
+    if unknown:
+        print(f"unknown case(s) {unknown}; choose from {list(CASE_NAMES)} or 'all'", file=sys.stderr)
+        return 2
+    variants = DEFAULT_VARIANTS
+    if args.methods:
+        labels = [variant.label for variant in DEFAULT_VARIANTS]
+        missing = sorted(set(args.methods) - set(labels))
+        if missing:
+            print(f"unknown method label(s) {missing}; choose from {labels}", file=sys.stderr)
+            return 2
+        variants = tuple(v for v in DEFAULT_VARIANTS if v.label in args.methods)
+    started = time.perf_counter()
+    result = compare(cases, args.internal_model_orders, variants, order_offset=args.order_offset,
+                     time_limit=args.time_limit, plant_family=args.plant_family,
+                     max_workers=args.workers, progress=print)
+    paths = result.write(args.output)
+    print("\n" + result.to_markdown())
+    print("\n".join(f"wrote {path}" for path in paths))
+    print(f"compare finished in {time.perf_counter() - started:.1f} s")
+    return 0 if any(row.succeeded for row in result.rows) else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``qconvex`` command."""
     parser = argparse.ArgumentParser(prog="qconvex", description=__doc__.splitlines()[0])
@@ -175,6 +205,20 @@ def build_parser() -> argparse.ArgumentParser:
     many.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     many.add_argument("--serial", action="store_true", help="run in this process, no worker pool")
     many.set_defaults(handler=_sweep)
+    versus = commands.add_parser("compare", help="every method on the built-in cases, with a report")
+    versus.add_argument("--case", nargs="+", default=["all"], metavar="CASE",
+                        help=f"case names or 'all' (default): {list(CASE_NAMES)}")
+    versus.add_argument("--output", default="qconvex-compare", help="directory for the report")
+    versus.add_argument("--internal-model-orders", type=int, nargs="+", default=None, metavar="Q",
+                        help="internal-model orders q (default 0 1)")
+    versus.add_argument("--methods", nargs="+", default=None, metavar="LABEL",
+                        help="variant labels to run (default: all)")
+    versus.add_argument("--order-offset", type=int, default=2, help="n - k - q of fixed-order methods")
+    versus.add_argument("--time-limit", type=float, default=60.0, help="seconds per design")
+    versus.add_argument("--plant-family", action="store_true",
+                        help="also check stability over each case's perturbation set")
+    versus.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
+    versus.set_defaults(handler=_compare)
     return parser
 
 

@@ -1,0 +1,79 @@
+"""The method comparison: rows verified independently, reports and figures written."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import pytest
+
+from qconvex import evaluate
+from qconvex.cli import main
+from qconvex.compare import Comparison, Variant, compare, comparison_jobs, closed_loop_problem_of
+from qconvex.cases import load_case
+
+CHEAP = (Variant("butterworth", "butterworth", classical=True),
+         Variant("socp fixed", "socp", (("poles", "butterworth"),)),
+         Variant("broken", "socp", (("poles", "butterworth"), ("bandwidth", 1e5))))
+
+
+@pytest.fixture(scope="module")
+def comparison() -> Comparison:
+    return compare(["two_inertia_joint"], [1], CHEAP, max_workers=1)
+
+
+def test_every_row_is_the_independent_evaluation_of_its_filter(comparison):
+    import control
+
+    case = load_case("two_inertia_joint")
+    for row in comparison.rows:
+        if not row.succeeded:
+            continue
+        q_filter = control.tf(list(row.numerator), list(row.denominator))
+        assert row.gamma_29 == evaluate(case.inner_loop_problem(1), q_filter).gamma
+        assert row.gamma_20 == evaluate(closed_loop_problem_of("two_inertia_joint", 1), q_filter).gamma
+        assert row.robust_stability_norm < 1.0
+
+
+def test_a_failed_design_is_a_row_with_its_error(comparison):
+    labels = [row.label for row in comparison.rows]
+    assert labels == ["butterworth", "socp fixed", "broken"]
+    broken = comparison.rows[2]
+    assert not broken.succeeded and broken.error.startswith(("InfeasibleError", "SolverError"))
+    assert broken.gamma_29 is None
+    assert "- broken (n=5, k=2, q=1)" in comparison.to_markdown().replace("Omega", "")
+
+
+def test_the_free_numerator_beats_the_classical_filter(comparison):
+    classical, fixed = comparison.rows[0], comparison.rows[1]
+    assert fixed.gamma_29 > classical.gamma_29
+
+
+def test_reports_are_written(tmp_path, comparison):
+    paths = comparison.write(tmp_path)
+    names = {path.name for path in paths}
+    assert {"comparison.md", "comparison.csv", "comparison.json", "two_inertia_joint_q1.png"} <= names
+    records = list(csv.DictReader(io.StringIO((tmp_path / "comparison.csv").read_text())))
+    assert len(records) == 3 and records[0]["label"] == "butterworth"
+    data = json.loads((tmp_path / "comparison.json").read_text())
+    assert data[1]["numerator"] and data[2]["error"]
+    assert (tmp_path / "figures" / "two_inertia_joint_q1.png").stat().st_size > 20_000
+
+
+def test_jobs_reject_unknown_cases():
+    with pytest.raises(ValueError, match=r"unknown case\(s\) \['moon'\]"):
+        comparison_jobs(["moon"])
+
+
+def test_compare_command(tmp_path, capsys):
+    code = main(["compare", "--case", "two_inertia_joint", "--internal-model-orders", "0",
+                 "--methods", "binomial", "--output", str(tmp_path), "--workers", "1"])
+    out = capsys.readouterr().out
+    assert code == 0 and "[1/1] two_inertia_joint q=0 binomial" in out
+    assert (tmp_path / "comparison.md").exists()
+
+
+def test_compare_command_rejects_unknown_labels(tmp_path, capsys):
+    assert main(["compare", "--methods", "magic", "--output", str(tmp_path)]) == 2
+    assert "unknown method label(s) ['magic']" in capsys.readouterr().err
