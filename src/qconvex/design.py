@@ -40,6 +40,7 @@ from .structure import Structure
 
 if TYPE_CHECKING:  # pragma: no cover
     from .closed_loop_design import ClosedLoopDesign
+    from .sampled import SampledDesign, SampledProblem
 
 __all__ = ["design", "ROUTES", "available_methods", "make_route", "run_route"]
 
@@ -132,20 +133,23 @@ def run_route(
 
 
 def design(
-    problem: InnerLoopProblem | ClosedLoopProblem,
+    problem: "InnerLoopProblem | ClosedLoopProblem | SampledProblem",
     structure: Structure,
     method: str,
     **options: object,
-) -> "Design | ClosedLoopDesign":
+) -> "Design | ClosedLoopDesign | SampledDesign":
     """Design a Q-filter for problem (29) or (20) with the chosen method, and verify it.
 
     Parameters
     ----------
-    problem : InnerLoopProblem or ClosedLoopProblem
+    problem : InnerLoopProblem, ClosedLoopProblem or qconvex.sampled.SampledProblem
         Weights W_C and W_TD of (29); or Pn, C, W_T and W_SD of the closed-loop
         problem (20), for which the options and the result are those of
         :func:`qconvex.closed_loop_design.design_closed_loop` (``formulation``
-        "direct" or "sufficient", ``weights``).
+        "direct" or "sufficient", ``weights``); or a SampledProblem (weights on the
+        unit circle, sampling time Ts), which designs a discrete Q(z) in the delta
+        operator and returns a :class:`qconvex.sampled.SampledDesign`
+        (:func:`qconvex.sampled.design_sampled`).
     structure : Structure
         Omega(n, k, q) of (2).
     method : str
@@ -187,10 +191,17 @@ def design(
     >>> result.gamma > 0 and result.q_filter.den[0][0].size == 3
     True
     """
+    from .sampled.problem import SampledProblem  # the sampled package builds on this module
+
+    if isinstance(problem, SampledProblem):
+        from .sampled.design import design_sampled
+
+        return design_sampled(problem, structure, method, **options)
     if not isinstance(problem, (InnerLoopProblem, ClosedLoopProblem)):
         raise TypeError(
             f"problem must be an InnerLoopProblem, got {type(problem).__name__} (or a "
-            "ClosedLoopProblem for the closed-loop problem (20))"
+            "ClosedLoopProblem for the closed-loop problem (20), or a "
+            "qconvex.sampled.SampledProblem for a discrete Q(z))"
         )
     if not isinstance(structure, Structure):
         raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")

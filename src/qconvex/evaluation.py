@@ -59,6 +59,7 @@ from .weights import RationalWeight
 
 if TYPE_CHECKING:  # pragma: no cover
     from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem
+    from .sampled.evaluation import SampledEvaluation
 
 __all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma"]
 
@@ -251,7 +252,7 @@ def evaluate(
     *,
     tolerance: float = GAMMA_TOLERANCE,
     max_iterations: int = MAX_GAMMA_ITERATIONS,
-) -> "Evaluation | ClosedLoopEvaluation":
+) -> "Evaluation | ClosedLoopEvaluation | SampledEvaluation":
     """Evaluate a Q-filter on problem (29) independently of how it was designed.
 
     Parameters
@@ -274,7 +275,8 @@ def evaluate(
     Evaluation or ClosedLoopEvaluation
         ``gamma`` is certified: ||[gamma W_C (1 - Q); W_TD Q]||_inf <= 1 holds on
         continuous frequency up to the relative accuracy of AB13DD (1e-10).  A
-        ClosedLoopEvaluation for a ClosedLoopProblem.
+        ClosedLoopEvaluation for a ClosedLoopProblem, a SampledEvaluation for a
+        SampledProblem.
 
     Raises
     ------
@@ -286,7 +288,9 @@ def evaluate(
     -----
     See the module docstring for the bracketing iteration (Newton from above on the
     convex function f(u), chord from below).  An unstable Q has infinite norms and
-    gamma = 0.
+    gamma = 0.  A :class:`qconvex.sampled.SampledProblem` is evaluated on the unit
+    circle by :func:`qconvex.sampled.evaluate_sampled` (Q(z) with dt = Ts, or delta
+    coefficients), which returns a :class:`qconvex.sampled.SampledEvaluation`.
 
     Examples
     --------
@@ -378,18 +382,24 @@ def evaluate(
 
 
 def _evaluate_other(problem: object, q_filter: object, tolerance: float,
-                    max_iterations: int) -> "ClosedLoopEvaluation":
-    """Evaluate a problem that is not a :class:`StackedProblem`: the closed loop (20)."""
-    # imported here: closed_loop_problem builds on this module (its rows are a
-    # StackedProblem, evaluated by evaluate above)
+                    max_iterations: int) -> "ClosedLoopEvaluation | SampledEvaluation":
+    """Evaluate a problem that is not a :class:`StackedProblem`: the closed loop (20),
+    or a sampled problem (29) on the unit circle."""
+    # imported here: closed_loop_problem and the sampled package build on this module
+    # (the closed-loop rows are a StackedProblem evaluated above; a sampled problem is
+    # mapped exactly to a continuous one in the w-plane and evaluated above)
     from .closed_loop_problem import ClosedLoopProblem, evaluate_closed_loop
+    from .sampled.evaluation import evaluate_sampled
+    from .sampled.problem import SampledProblem
 
     if isinstance(problem, ClosedLoopProblem):
         return evaluate_closed_loop(problem, q_filter, tolerance=tolerance,
                                     max_iterations=max_iterations)
+    if isinstance(problem, SampledProblem):
+        return evaluate_sampled(problem, q_filter, tolerance=tolerance, max_iterations=max_iterations)
     raise TypeError(
-        "problem must be an InnerLoopProblem, a ClosedLoopProblem or another "
-        f"StackedProblem, got {type(problem).__name__}"
+        "problem must be an InnerLoopProblem, a ClosedLoopProblem, a "
+        f"qconvex.sampled.SampledProblem or another StackedProblem, got {type(problem).__name__}"
     )
 
 

@@ -2,7 +2,9 @@
 
 Notes
 -----
-In the scaled variable x = j w / w0 (see :mod:`.parametrization`) write
+In the scaled variable x = j w / w0 (see :mod:`.parametrization`; for a sampled
+problem x = delta(e^(j w Ts)) / w0, the problem's :mod:`domain <qconvex.domains>`,
+and W(jw) below reads W(e^(j w Ts))) write
 N'(x) = sum a'_i x^i, split at the internal-model order q,
 
     A'_lo(x) = sum_{i<=q} a'_i x^i,        A'_hi(x) = sum_{i>q} a'_i x^(i-q-1),
@@ -48,6 +50,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import polynomial
+from ..domains import domain_of
 from ..problem import StackedProblem
 from .parametrization import ScaledFilter, orthonormal_transform
 
@@ -185,7 +188,8 @@ def affine_rows(
     n = structure.order
     w0 = current.frequency_scale
     omega = np.asarray(omega, dtype=float)
-    x = 1j * omega / w0
+    # the evaluation variable: j w, or delta(e^(j w Ts)) for a sampled problem
+    x = domain_of(problem).variable(omega) / w0
     den = current.denominator
     nk = polynomial.evaluate(den, x)
     performance_weight = problem.performance.response(omega, s_power=q + 1) * w0 ** (-(q + 1))
@@ -236,7 +240,8 @@ def denominator_rows(current: ScaledFilter, points: ArrayLike) -> NDArray[np.com
         The linearisation point N'_k.
     points : array_like
         Values of the evaluation variable, unscaled: s = j w (rad/s) in continuous
-        time (x = points / w0 is formed here).
+        time, delta(e^(j w Ts)) for a sampled problem (``domain_of(problem).variable``;
+        x = points / w0 is formed here).
     """
     x = np.asarray(points, dtype=complex) / current.frequency_scale
     n, p = current.structure.order, current.structure.free_coefficients
