@@ -91,6 +91,37 @@ def hinf_norm(system: Realization, tol: float = NORM_TOLERANCE) -> NormResult:
     if n == 0:
         value = float(np.linalg.svd(system.d, compute_uv=False)[0])
         return NormResult(value, 0.0)
+    value, frequency = _ab13dd(system, tol)
+    if not math.isfinite(value):
+        # AB13DD reports infinity above its own overflow threshold (measured: a stable
+        # row W_C (1 - Q) of gain 7.6e19 came back as inf, 7.6e18 finite).  The norm
+        # is homogeneous: ask again for the outputs scaled by the largest sampled gain.
+        eigenvalues = np.linalg.eigvals(system.a)
+        scale = float(np.max(_gains(system, np.concatenate([[0.0], np.abs(eigenvalues)]))))
+        if math.isfinite(scale) and scale > 0.0:
+            value, frequency = _ab13dd(system.scale_outputs([1.0 / scale] * p), tol)
+            value *= scale
+        if not math.isfinite(value):
+            raise SolverError(
+                f"SLICOT AB13DD returned a non-finite H-infinity norm for a stable {n}-state "
+                "system, also after scaling its outputs"
+            )
+    value, frequency = _check_peak(system, value, frequency, tol)
+    # AB13DD may report a finite frequency when the supremum is the limit at
+    # infinite frequency (seen for s/(s+1): frequency 0).  Check the reported
+    # frequency against the norm and fall back to infinity when D attains it.
+    attained = _gain(system, frequency) if np.isfinite(frequency) else value
+    if attained < value * (1.0 - 1e3 * tol):
+        feedthrough = float(np.linalg.svd(system.d, compute_uv=False)[0])
+        if feedthrough >= value * (1.0 - 1e3 * tol):
+            frequency = float("inf")
+    return NormResult(value, frequency)
+
+
+def _ab13dd(system: Realization, tol: float) -> tuple[float, float]:
+    """AB13DD's norm and peak frequency (|w|) of a stable realisation with n > 0 states."""
+    n = system.n_states
+    p, m = system.d.shape
     jobd = "Z" if not np.any(system.d) else "D"
     try:
         value, frequency = slycot.ab13dd(
@@ -103,18 +134,7 @@ def hinf_norm(system: Realization, tol: float = NORM_TOLERANCE) -> NormResult:
             f"SLICOT AB13DD failed to compute an H-infinity norm of a {n}-state "
             f"system: {error}"
         ) from error
-    value = float(value)
-    frequency = abs(float(frequency))
-    value, frequency = _check_peak(system, value, frequency, tol)
-    # AB13DD may report a finite frequency when the supremum is the limit at
-    # infinite frequency (seen for s/(s+1): frequency 0).  Check the reported
-    # frequency against the norm and fall back to infinity when D attains it.
-    attained = _gain(system, frequency) if np.isfinite(frequency) else value
-    if attained < value * (1.0 - 1e3 * tol):
-        feedthrough = float(np.linalg.svd(system.d, compute_uv=False)[0])
-        if feedthrough >= value * (1.0 - 1e3 * tol):
-            frequency = float("inf")
-    return NormResult(value, frequency)
+    return float(value), abs(float(frequency))
 
 
 def _check_peak(system: Realization, value: float, frequency: float, tol: float) -> tuple[float, float]:

@@ -1,0 +1,34 @@
+"""Regression tests: one per failure class the property tests found (each failed before its fix).
+
+Every test names the property and the example that found the failure; the log of
+the thorough profile is in ``tests/properties/FAILURES.md``.
+"""
+
+from __future__ import annotations
+
+import control
+import numpy as np
+import pytest
+
+from qconvex import InnerLoopProblem, Structure, evaluate, integral_weight, stacked_responses
+from qconvex.families import classical_filter
+
+s = control.tf("s")
+
+
+def test_evaluate_survives_a_norm_beyond_ab13dds_overflow_threshold():
+    """binomial route, Omega(6, 4, 2): the bandwidth scan reached w_b = 5.6e-6 rad/s,
+    where ||W_C (1 - Q)||_inf = 7.6e19; AB13DD returned inf and the level-set check
+    crashed with numpy's LinAlgError ("Array must not contain infs or NaNs")."""
+    performance = integral_weight(2, 8.70964)
+    robustness = (0.000121339 * control.tf([1 / 0.00557186**2, 2 * 0.05 / 0.00557186, 1], [1])
+                  * (s / 0.0121339 + 1) / (s / 0.539511 + 1))
+    problem = InnerLoopProblem(performance, robustness)
+    q_filter = classical_filter("binomial", Structure(6, 4, 2), 5.57186e-06)
+    result = evaluate(problem, q_filter)
+    omega = np.logspace(-10, 2, 20_001)
+    sampled = np.abs(stacked_responses(problem, q_filter, omega)[0]).max()
+    assert 1e19 < sampled < 1e20
+    assert result.performance_norm == pytest.approx(sampled, rel=1e-6)
+    assert result.performance_norm >= sampled * (1 - 1e-10)
+    assert result.feasible and 0 < result.gamma <= 1 / sampled * (1 + 1e-10)
