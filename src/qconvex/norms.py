@@ -93,19 +93,7 @@ def hinf_norm(system: Realization, tol: float = NORM_TOLERANCE) -> NormResult:
         return NormResult(value, 0.0)
     value, frequency = _ab13dd(system, tol)
     if not math.isfinite(value):
-        # AB13DD reports infinity above its own overflow threshold (measured: a stable
-        # row W_C (1 - Q) of gain 7.6e19 came back as inf, 7.6e18 finite).  The norm
-        # is homogeneous: ask again for the outputs scaled by the largest sampled gain.
-        eigenvalues = np.linalg.eigvals(system.a)
-        scale = float(np.max(_gains(system, np.concatenate([[0.0], np.abs(eigenvalues)]))))
-        if math.isfinite(scale) and scale > 0.0:
-            value, frequency = _ab13dd(system.scale_outputs([1.0 / scale] * p), tol)
-            value *= scale
-        if not math.isfinite(value):
-            raise SolverError(
-                f"SLICOT AB13DD returned a non-finite H-infinity norm for a stable {n}-state "
-                "system, also after scaling its outputs"
-            )
+        value, frequency = _beyond_ab13dd(system, tol)
     value, frequency = _check_peak(system, value, frequency, tol)
     # AB13DD may report a finite frequency when the supremum is the limit at
     # infinite frequency (seen for s/(s+1): frequency 0).  Check the reported
@@ -135,6 +123,36 @@ def _ab13dd(system: Realization, tol: float) -> tuple[float, float]:
             f"system: {error}"
         ) from error
     return float(value), abs(float(frequency))
+
+
+def _beyond_ab13dd(system: Realization, tol: float) -> tuple[float, float]:
+    """A starting value for :func:`_check_peak` when AB13DD reports an infinite norm.
+
+    The callers pass stable systems, so an infinite answer is AB13DD's, for two
+    measured reasons: a gain above its overflow threshold (a row W_C (1 - Q) of gain
+    7.6e19 came back as inf, 7.6e18 finite), and a pole that is tiny next to the
+    others (a weight's pole at 1.3e-4 rad/s beside a filter scaled to 1.7e9 rad/s is
+    -8e-14 in the scaled variable, which AB13DD takes for the imaginary axis).  The
+    norm is homogeneous, so AB13DD is asked again with the outputs scaled by the
+    largest sampled gain; if it still fails, the start is 0 and the sampled gains and
+    level-set steps of :func:`_check_peak` find the peak.
+
+    Raises
+    ------
+    SolverError
+        If the realisation is not finite (nothing to check).
+    """
+    matrices = (system.a, system.b, system.c, system.d)
+    if not all(np.all(np.isfinite(matrix)) for matrix in matrices):
+        raise SolverError(f"the {system.n_states}-state realisation has non-finite entries: "
+                          "its H-infinity norm is undefined")
+    eigenvalues = np.linalg.eigvals(system.a)
+    scale = float(np.max(_gains(system, np.concatenate([[0.0], np.abs(eigenvalues)]))))
+    if math.isfinite(scale) and scale > 0.0:
+        value, frequency = _ab13dd(system.scale_outputs([1.0 / scale] * system.d.shape[0]), tol)
+        if math.isfinite(value):
+            return value * scale, frequency
+    return 0.0, 0.0
 
 
 def _check_peak(system: Realization, value: float, frequency: float, tol: float) -> tuple[float, float]:

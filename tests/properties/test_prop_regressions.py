@@ -12,6 +12,7 @@ import pytest
 
 from qconvex import InnerLoopProblem, Structure, evaluate, integral_weight, stacked_responses
 from qconvex.families import classical_filter
+from qconvex.qfilter import FilterCoefficients
 
 s = control.tf("s")
 
@@ -32,3 +33,20 @@ def test_evaluate_survives_a_norm_beyond_ab13dds_overflow_threshold():
     assert result.performance_norm == pytest.approx(sampled, rel=1e-6)
     assert result.performance_norm >= sampled * (1 - 1e-10)
     assert result.feasible and 0 < result.gamma <= 1 / sampled * (1 + 1e-10)
+
+
+def test_evaluate_survives_a_pole_that_ab13dd_takes_for_the_imaginary_axis(oracle):
+    """binomial route, Omega(2, 2, 0): the scan reached a filter scaled to 1.7e9 rad/s;
+    W_C's pole at 1.3e-4 rad/s is then -8e-14 in the scaled variable, AB13DD
+    returned an infinite norm for the stable row W_C (1 - Q) (also after scaling its
+    outputs), and the design failed."""
+    performance = integral_weight(0, 0.01) * control.tf([1 / 0.010023052380778994, 1],
+                                                        [1 / 0.00013458603540559484, 1])
+    robustness = 0.0037844258471709355 * (s / 2.128139045982711e-06 + 1) / (s / 0.00021281390459827114 + 1)
+    problem = InnerLoopProblem(performance, robustness)
+    q_filter = FilterCoefficients(np.array([1.0]), np.array([1.0, 1.19668541e-09, 3.58013992e-19]))
+    result = evaluate(problem, q_filter)
+    dense = oracle.dense_gamma(problem, q_filter, 1e-8, 1e12, points=200_000)
+    assert result.feasible
+    assert result.robustness_norm == pytest.approx(dense.robustness_peak, rel=1e-9)
+    assert dense.gamma * (1 - 1e-6) <= result.gamma <= dense.gamma * (1 + 1e-10)
