@@ -10,7 +10,7 @@ import control
 import numpy as np
 import pytest
 
-from qconvex import InnerLoopProblem, Structure, evaluate, integral_weight, stacked_responses
+from qconvex import InnerLoopProblem, Structure, design, evaluate, integral_weight, stacked_responses
 from qconvex.families import classical_filter
 from qconvex.qfilter import FilterCoefficients
 
@@ -50,3 +50,23 @@ def test_evaluate_survives_a_pole_that_ab13dd_takes_for_the_imaginary_axis(oracl
     assert result.feasible
     assert result.robustness_norm == pytest.approx(dense.robustness_peak, rel=1e-9)
     assert dense.gamma * (1 - 1e-6) <= result.gamma <= dense.gamma * (1 + 1e-10)
+
+
+def _first_order(zero: float, pole: float) -> control.TransferFunction:
+    return control.tf([1 / zero, 1], [1 / pole, 1])
+
+
+def test_riccati_verdicts_with_a_tiny_control_effort_row():
+    """hinf route, Omega(4, 3, 0): the effort row eps = 2.9e-10 (W_C corners 1.5e-4 to
+    15 rad/s) made R22 = eps^2 negligible next to R11; every gamma above 400.75 was
+    rejected "with certainty" and all candidates were unstable (SolverError), while
+    a binomial filter of the same relative degree verifies at gamma = 810."""
+    problem = InnerLoopProblem(
+        integral_weight(0, 0.013995873225726178) * _first_order(0.00018879913490962925, 0.00014927944095789958),
+        0.0005035006087879048 * (s / 0.007655966069112562 + 1))
+    classical = design(problem, Structure(3, 3, 0), method="binomial")
+    assert classical.gamma > 800
+    result = design(problem, Structure(4, 3, 0), method="hinf")
+    assert result.details.control_effort < 1e-9
+    assert result.gamma > classical.gamma
+    assert result.claimed_gamma > classical.gamma and result.bracket.upper >= result.gamma

@@ -221,11 +221,40 @@ def riccati_test(plant: PlantMatrices, central: bool = True, balance: bool = Tru
     Notes
     -----
     See the module docstring for the conditions and the descriptor controller.
+
+    The verdict does not depend on the scale of the control input u, but its
+    numerics do: R22 = ||D12||^2 enters the pencil next to R11 = |D11|^2 - 1 of order
+    one, and a tiny control-effort row or a large W_TD P~(inf) makes the R block
+    nearly singular.  Measured on random problems: with ||D12|| = 2.9e-10 (eps of
+    the effort row, W_C corners 1.5e-4..15 rad/s) every gamma above 400.75 was
+    rejected "with certainty" although verified filters reach 1367; with
+    ||D12|| = 2.3e7 the relaxed problem was rejected down to gamma = 5e-32.  So a
+    verdict other than "feasible" is checked by a second test with u scaled to
+    ||D12|| = 1 (an equivalence transformation of the pencil): the first feasible
+    verdict is returned, and a rejection is certain only when both are.  (Scaling
+    always is not better: on the two-inertia joint, ||D12|| = 1.1e-3, the scaled
+    test sees the near-kernel of X at a margin of 8.7e-14 and turns "feasible" into
+    "at the boundary" 6e-5 below the optimum.)
     """
-    a, b1, b2, c1 = plant.a, plant.b1, plant.b2, plant.c1
+    first = _single_test(plant, central, balance, 1.0)
+    sigma = float(np.linalg.norm(plant.d12))
+    if first.feasible or not sigma > 0.0 or sigma == 1.0:
+        return first
+    second = _single_test(plant, central, balance, sigma)
+    if second.feasible:
+        return second
+    if first.certain and not second.certain:
+        return second
+    return first
+
+
+def _single_test(plant: PlantMatrices, central: bool, balance: bool, input_scale: float) -> RiccatiTest:
+    """One Riccati test with the control input u = u' / input_scale (see riccati_test)."""
+    a, b1, c1 = plant.a, plant.b1, plant.c1
+    b2, d12, dv = plant.b2 / input_scale, plant.d12 / input_scale, plant.dv / input_scale
     n, m = a.shape[0], 2
     b = np.hstack([b1, b2])
-    d = np.hstack([plant.d11, plant.d12])
+    d = np.hstack([plant.d11, d12])
     r = d.T @ d - np.diag([1.0, 0.0])
     s = c1.T @ d
     if not r[1, 1] > 0.0:
@@ -256,7 +285,7 @@ def riccati_test(plant: PlantMatrices, central: bool = True, balance: bool = Tru
     shift = phi - r[1, 0] / r[1, 1]
     g_x = g_u - shift * g_w
     descriptor = DescriptorFilter(
-        e=u1, a=a @ u1 + b2 @ g_x, b=b1 + b2 * shift, c=plant.cv @ u1 + plant.dv * g_x,
-        d=float(plant.dv * shift), frequency_scale=plant.frequency_scale,
+        e=u1, a=a @ u1 + b2 @ g_x, b=b1 + b2 * shift, c=plant.cv @ u1 + dv * g_x,
+        d=float(dv * shift), frequency_scale=plant.frequency_scale,
     )
     return RiccatiTest(plant.gamma, True, True, "feasible", margin, descriptor)
