@@ -10,7 +10,8 @@ import control
 import numpy as np
 import pytest
 
-from qconvex import InnerLoopProblem, Structure, design, evaluate, integral_weight, stacked_responses
+from qconvex import (InnerLoopProblem, Structure, design, evaluate, integral_weight, makeweight,
+                     stacked_responses)
 from qconvex.families import classical_filter
 from qconvex.qfilter import FilterCoefficients
 
@@ -70,3 +71,15 @@ def test_riccati_verdicts_with_a_tiny_control_effort_row():
     assert result.details.control_effort < 1e-9
     assert result.gamma > classical.gamma
     assert result.claimed_gamma > classical.gamma and result.bracket.upper >= result.gamma
+
+
+def test_hinf_candidates_with_rounding_sized_imaginary_gain():
+    """hinf route, Omega(5, 3, 2): every candidate failed with "the gain of Q is not
+    real (relative imaginary part 1.40e-06)" against a tolerance of 1e-6 (before the
+    Riccati second opinion, the route even raised a false InfeasibleError)."""
+    problem = InnerLoopProblem(integral_weight(2, 0.041783036664662175),
+                               makeweight(0.00016368165214278085, 0.00042756288615158623,
+                                          67.2981361838245, order=2))
+    result = design(problem, Structure(5, 3, 2), method="hinf")
+    assert result.gamma >= (1 - 1e-3) * result.claimed_gamma
+    assert result.gamma <= result.bracket.upper
