@@ -83,3 +83,24 @@ def test_hinf_candidates_with_rounding_sized_imaginary_gain():
     result = design(problem, Structure(5, 3, 2), method="hinf")
     assert result.gamma >= (1 - 1e-3) * result.claimed_gamma
     assert result.gamma <= result.bracket.upper
+
+
+def test_hinf_certified_bound_is_dropped_when_the_relaxed_verdicts_contradict_the_synthesis():
+    """hinf route, Omega(5, 4, 1): the relaxed problem (a relaxation of the synthesis
+    problem) rejected gamma = 0.0548482 "with certainty" although the synthesis
+    problem accepted 0.0548854; before the Riccati second opinion its "certified"
+    bound was 5e-32, far below the SOCP's verified 0.053."""
+    from qconvex.hinf.synthesis import SearchSettings, setup_synthesis, synthesize
+    from qconvex.limits import Deadline
+
+    problem = InnerLoopProblem(
+        makeweight(18.450154191794738, 0.13458603540559483, 0.029313779244195474, order=1),
+        0.0011271974561755105 * (s / 4.8194779762512724e-05 + 1)
+        * control.tf([1 / 6.966265141107688e-05**2, 2 * 0.3 / 6.966265141107688e-05, 1], [1])
+        / (s / 0.46357633186152414 + 1) / (s / 0.685679641012629 + 1))
+    structure = Structure(5, 4, 1)
+    result = synthesize(problem, setup_synthesis(problem, structure), SearchSettings(), Deadline(10.0))
+    known = max(result.boundary.lower, result.best.verified_gamma if result.best else 0.0)
+    assert result.certified_upper is None or result.certified_upper >= known
+    socp = design(problem, structure, method="socp", poles="binomial", bandwidth=3e-4)
+    assert result.certified_upper is None or result.certified_upper >= socp.gamma

@@ -570,6 +570,29 @@ def _relaxed_plant(problem: InnerLoopProblem, setup: SynthesisSetup) -> Generali
         return None
 
 
+def _consistent_bound(relaxed: BoundarySearch, boundary: BoundarySearch,
+                      best: Candidate | None) -> BoundarySearch:
+    """The relaxed boundary, with its bound dropped when it contradicts what is known.
+
+    The relaxed problem is a relaxation of the synthesis problem, so its optimum is
+    at least every gamma the synthesis problem accepts and every verified gamma.  A
+    certain rejection below either (measured on random problems: 0.0548482 rejected
+    against an accepted 0.0548854, and a rejection at 5e-32 before the Riccati test
+    had its second opinion) shows that its verdicts are numerical noise there; no
+    certified bound is then reported.
+    """
+    if relaxed.upper is None:
+        return relaxed
+    known = [boundary.lower or 0.0, best.verified_gamma if best is not None else 0.0]
+    if relaxed.upper >= max(known):
+        return relaxed
+    return BoundarySearch(
+        relaxed.lower, None, relaxed.rejected, relaxed.tests, Status.STALLED,
+        f"inconsistent relaxed verdicts: gamma {relaxed.upper:.8g} rejected with certainty "
+        f"below the known feasible {max(known):.8g}; no certified upper bound",
+    )
+
+
 def synthesize(
     problem: InnerLoopProblem,
     setup: SynthesisSetup,
@@ -618,6 +641,7 @@ def synthesize(
             )
             relaxed = riccati_boundary(relaxed_plant, True, boundary.lower, relaxed_settings,
                                        deadline, known_feasible=boundary.lower)
+            relaxed = _consistent_bound(relaxed, boundary, best)
     if best is None and status is Status.CONVERGED:
         status = Status.SOLVER_FAILED
         message = "no candidate passed verification: " + "; ".join(
