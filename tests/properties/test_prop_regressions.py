@@ -12,8 +12,10 @@ import pytest
 
 from qconvex import (InnerLoopProblem, Structure, design, evaluate, integral_weight, makeweight,
                      stacked_responses)
+from qconvex.errors import TimeLimitError
 from qconvex.families import classical_filter
 from qconvex.qfilter import FilterCoefficients
+from qconvex.results import Status
 
 s = control.tf("s")
 
@@ -104,3 +106,22 @@ def test_hinf_certified_bound_is_dropped_when_the_relaxed_verdicts_contradict_th
     assert result.certified_upper is None or result.certified_upper >= known
     socp = design(problem, structure, method="socp", poles="binomial", bandwidth=3e-4)
     assert result.certified_upper is None or result.certified_upper >= socp.gamma
+
+
+JOINT_LIKE = InnerLoopProblem(integral_weight(1, 1.0), makeweight(0.01, 50.0, 3.0, order=2))
+
+
+@pytest.mark.parametrize("method", ["socp", "lmi"])
+@pytest.mark.parametrize("time_limit", [0.01, 0.1, 0.3])
+def test_convex_routes_with_a_short_time_limit_return_or_raise_a_typed_error(method, time_limit):
+    """socp/lmi, the bounded-run-time property: when the H-infinity start and the
+    first family's scan used up the time limit, the second family's scan tried no
+    bandwidth and bandwidth_search crashed with ValueError (max() of an empty
+    sequence); without any verified filter the route called the problem infeasible."""
+    try:
+        result = design(JOINT_LIKE, Structure(5, 2, 1), method=method, time_limit=time_limit)
+    except TimeLimitError as error:
+        assert error.status is Status.TIME_LIMIT and error.statistics is not None
+        assert "time limit" in str(error)
+        return
+    assert result.gamma > 0

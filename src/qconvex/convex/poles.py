@@ -220,6 +220,9 @@ def bandwidth_search(
         )
     if deadline.expired():
         status = Status.TIME_LIMIT
+    if not tried:  # the deadline had passed before the first bandwidth
+        return BandwidthSearch(family=family, bandwidth=math.sqrt(low * high), result=None,
+                               bandwidths=(), gammas=(), n_solves=0, status=Status.TIME_LIMIT)
     ordered = sorted(tried.items())
     bandwidth, (gamma, result) = max(tried.items(), key=lambda item: item[1][0])
     return BandwidthSearch(

@@ -499,6 +499,13 @@ def _family_start(options: ConvexRouteOptions, problem: StackedProblem, structur
     if best is None:
         if candidate is not None:
             return candidate, "hinf start", None, None, (), (), solves
+        if deadline.expired():
+            raise TimeLimitError(
+                f"the time limit of {deadline.time_limit} s was reached during the bandwidth "
+                f"search of the families {families} before a verified filter of {structure}; "
+                "raise time_limit",
+                bracket=GammaBracket(0.0, None), status=Status.TIME_LIMIT,
+            )
         raise InfeasibleError(
             f"no bandwidth of the families {families} gives a filter of {structure} with "
             f"||{problem.ROW_LABELS[1]}||_inf < 1 on the grid; give poles explicitly or "
