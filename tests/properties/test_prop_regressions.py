@@ -125,3 +125,27 @@ def test_convex_routes_with_a_short_time_limit_return_or_raise_a_typed_error(met
         assert "time limit" in str(error)
         return
     assert result.gamma > 0
+
+
+def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(monkeypatch):
+    """socp, "return what is known": the deadline expired between the bandwidth scan
+    and the re-solve of its winner at the full tolerance; the re-solve found no
+    filter and the route raised TimeLimitError, discarding the scan's verified design."""
+    import qconvex.routes.socp as socp_route
+
+    original = socp_route.bandwidth_search
+    scans = []
+
+    def scan_then_expire(problem, structure, family, settings, deadline, *args):
+        search = original(problem, structure, family, settings, deadline, *args)
+        scans.append(search)
+        if len(scans) == 2:
+            deadline.time_limit = 1e-9   # the limit passes right after the last scan
+        return search
+
+    monkeypatch.setattr(socp_route, "bandwidth_search", scan_then_expire)
+    result = design(JOINT_LIKE, Structure(5, 2, 1), method="socp", hinf_start=False, time_limit=60.0)
+    assert result.statistics.status is Status.TIME_LIMIT
+    best_scan = max(max(search.gammas) for search in scans)
+    assert result.gamma == pytest.approx(best_scan, rel=1e-9)
+    assert "bandwidth scan" in result.statistics.message

@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -518,6 +519,12 @@ def _family_start(options: ConvexRouteOptions, problem: StackedProblem, structur
                                 active=best.result.active_grid)
     scan = (best.bandwidths, best.gammas)
     solves += result.n_solves
+    if result.coefficients is None or result.verified_gamma < best.result.verified_gamma:
+        # the re-solve at the full tolerance was cut short (deadline) or found less:
+        # the scan's verified design is what is known
+        result = dataclasses.replace(best.result, status=result.status, message=(
+            f"the re-solve at the full tolerance stopped ({result.status.value}: "
+            f"{result.message}); the bandwidth scan's verified design is returned"))
     if candidate is not None and candidate.verified_gamma > result.verified_gamma:
         return candidate, "hinf start", best.family, best.bandwidth, *scan, solves
     return result, "bandwidth search", best.family, best.bandwidth, *scan, solves
