@@ -127,6 +127,25 @@ def test_convex_routes_with_a_short_time_limit_return_or_raise_a_typed_error(met
     assert result.gamma > 0
 
 
+def test_socp_reports_time_limit_when_the_bandwidth_scan_was_cut_short(monkeypatch):
+    """socp: the deadline passed before the families' scan; the route returned the
+    design at the H-infinity poles with status CONVERGED (and skipped the pole
+    updates), hiding that the search had been cut short."""
+    import qconvex.routes.socp as socp_route
+
+    original = socp_route.bandwidth_search
+
+    def expire_then_scan(problem, structure, family, settings, deadline, *args):
+        deadline.time_limit = 1e-9
+        return original(problem, structure, family, settings, deadline, *args)
+
+    monkeypatch.setattr(socp_route, "bandwidth_search", expire_then_scan)
+    result = design(JOINT_LIKE, Structure(5, 2, 1), method="socp", time_limit=60.0)
+    assert result.details.pole_source == "hinf start" and result.gamma > 0
+    assert result.statistics.status is Status.TIME_LIMIT
+    assert "time limit" in result.statistics.message
+
+
 def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(monkeypatch):
     """socp, "return what is known": the deadline expired between the bandwidth scan
     and the re-solve of its winner at the full tolerance; the re-solve found no
@@ -149,3 +168,29 @@ def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(
     best_scan = max(max(search.gammas) for search in scans)
     assert result.gamma == pytest.approx(best_scan, rel=1e-9)
     assert "bandwidth scan" in result.statistics.message
+
+
+def test_pole_updates_cut_by_the_deadline_report_time_limit(monkeypatch):
+    """socp pole updates: a convex-concave step cut short by the deadline returned no
+    step, and update_poles reported CONVERGED ("found no higher gamma")."""
+    import qconvex.convex.poles as poles
+    from qconvex.convex.parametrization import ScaledFilter
+    from qconvex.families import family_denominator
+    from qconvex.limits import Deadline
+    from qconvex.routes.socp import SocpRoute
+
+    structure = Structure(5, 2, 1)
+    settings = SocpRoute().fixed_pole_settings()
+    deadline = Deadline(60.0)
+    start = poles.design_fixed_poles(
+        JOINT_LIKE, ScaledFilter.from_denominator(family_denominator("binomial", 5, 20.0), structure),
+        settings, deadline)
+
+    def step_cut_by_the_deadline(problem, current, frequencies, settings, trust_radius, deadline):
+        deadline.time_limit = 1e-9
+        return None, frequencies, 0
+
+    monkeypatch.setattr(poles, "_checked_step", step_cut_by_the_deadline)
+    record = poles.update_poles(JOINT_LIKE, start, settings, deadline, 5, 0.9, 1e-3)
+    assert record.status is Status.TIME_LIMIT and record.n_updates == 0
+    assert record.result.verified_gamma == start.verified_gamma

@@ -398,13 +398,19 @@ def update_poles(
                                                  trust_radius, deadline)
         solves += spent
         if step is None:
-            status, message = Status.CONVERGED, "the convex-concave step found no higher gamma"
+            if deadline.expired():
+                status, message = Status.TIME_LIMIT, f"time limit of {deadline.time_limit} s reached"
+            else:
+                status, message = Status.CONVERGED, "the convex-concave step found no higher gamma"
             break
         grid = base_grid(problem, settings, step.poles())
         result = design_fixed_poles(problem, step, settings, deadline, grid=grid,
                                     active=frequencies)
         solves += result.n_solves
         if result.verified_gamma <= best.verified_gamma:
+            if deadline.expired():
+                status, message = Status.TIME_LIMIT, f"time limit of {deadline.time_limit} s reached"
+                break
             if retried:
                 status, message = Status.CONVERGED, "the updated poles gave no higher verified gamma"
                 break

@@ -445,6 +445,10 @@ def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure
             status, message = result.status, result.message
         else:
             status, message = Status.CONVERGED, "pole updates: " + record.message
+    if status is Status.CONVERGED and deadline.expired():
+        # a search step (bandwidth scan, pole updates) was cut short or skipped
+        status, message = Status.TIME_LIMIT, (f"time limit of {deadline.time_limit} s reached"
+                                              + (f"; {message}" if message else ""))
     return PoleChoice(result=result, source=source, family=family, bandwidth=bandwidth,
                       gamma_path=path, n_updates=n_updates, n_solves=solves,
                       scan_bandwidths=scan_b, scan_gammas=scan_g, status=status, message=message,
