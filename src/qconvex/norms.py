@@ -40,6 +40,14 @@ NEAR_AXIS_TOLERANCE = 0.1
 MAX_LEVEL_STEPS = 50
 #: Log-spaced sample frequencies per decade for the check's starting lower bound.
 SAMPLES_PER_DECADE = 8
+#: Local maxima of the sampled gain within this relative distance of the best sample
+#: are polished by a bounded search.  Measured on a random SOCP design (stacked row,
+#: poles from 7e-3 to 2.5e5 in the scaled variable): AB13DD returned the gain at
+#: w = 0 and the level-set step missed a second peak 3e-4 above the one it found
+#: (its Hamiltonian eigenvalues lay at |Re| / |eigenvalue| = 0.65 and 0.13, far off
+#: the axis), so the certified gamma of (29) came out 1e-3 too high; the missed
+#: peak's nearest samples were 2e-3 below the best one.
+POLISH_WINDOW = 1e-2
 
 
 @dataclass(frozen=True)
@@ -177,14 +185,21 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
     # A is stable, so no eigenvalue is zero; the band spans them with a decade to spare.
     low, high = magnitudes.min() / 10.0, magnitudes.max() * 10.0
     decades = max(math.log10(high / low), 1.0)
-    candidates = np.concatenate([
-        [0.0], magnitudes, np.abs(eigenvalues.imag),
-        np.logspace(math.log10(low), math.log10(high), int(SAMPLES_PER_DECADE * decades) + 2),
-    ])
+    grid = np.logspace(math.log10(low), math.log10(high), int(SAMPLES_PER_DECADE * decades) + 2)
+    candidates = np.concatenate([[0.0], magnitudes, np.abs(eigenvalues.imag), grid])
     gains = _gains(system, candidates)
     best = int(np.argmax(gains))
     if gains[best] > value:
         value, frequency = float(gains[best]), float(candidates[best])
+    # Every local maximum of the sampled gain near the best is polished: the level-set
+    # step below cannot be trusted to find a second peak when the Hamiltonian is
+    # ill-conditioned (see POLISH_WINDOW).
+    sampled = gains[-grid.size:]
+    interior = np.flatnonzero((sampled[1:-1] >= sampled[:-2]) & (sampled[1:-1] >= sampled[2:])) + 1
+    for index in interior[sampled[interior] >= (1.0 - POLISH_WINDOW) * gains[best]]:
+        peak, where = _polish(system, float(grid[index]), tol)
+        if peak > value:
+            value, frequency = peak, where
     if d_norm > value:
         value, frequency = d_norm, math.inf
     # First a coarse level (well conditioned even when the value is sigma_max(D)),
@@ -200,17 +215,22 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
                 break
             value, frequency = float(gains[best]), float(points[best])
     if 0.0 < frequency < math.inf:
-        # The Hamiltonian cannot resolve a flat peak to 1e-10: polish the value by a
-        # bounded search over one sample step on either side of the best frequency.
-        centre, width = math.log(frequency), math.log(10.0) / SAMPLES_PER_DECADE
-        result = scipy.optimize.minimize_scalar(
-            lambda x: -float(_gains(system, np.array([math.exp(x)]))[0]),
-            bounds=(centre - width, centre + width), method="bounded",
-            options={"xatol": tol},
-        )
-        if -result.fun > value:
-            value, frequency = float(-result.fun), float(math.exp(result.x))
+        # The Hamiltonian cannot resolve a flat peak to 1e-10: polish the value.
+        peak, where = _polish(system, frequency, tol)
+        if peak > value:
+            value, frequency = peak, where
     return value, frequency
+
+
+def _polish(system: Realization, frequency: float, tol: float) -> tuple[float, float]:
+    """The largest gain found by a bounded search over one sample step around ``frequency``."""
+    centre, width = math.log(frequency), math.log(10.0) / SAMPLES_PER_DECADE
+    result = scipy.optimize.minimize_scalar(
+        lambda x: -float(_gains(system, np.array([math.exp(x)]))[0]),
+        bounds=(centre - width, centre + width), method="bounded",
+        options={"xatol": tol},
+    )
+    return float(-result.fun), float(math.exp(result.x))
 
 
 def _level_candidates(system: Realization, level: float) -> NDArray[np.float64]:

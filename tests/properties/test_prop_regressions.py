@@ -194,3 +194,29 @@ def test_pole_updates_cut_by_the_deadline_report_time_limit(monkeypatch):
     record = poles.update_poles(JOINT_LIKE, start, settings, deadline, 5, 0.9, 1e-3)
     assert record.status is Status.TIME_LIMIT and record.n_updates == 0
     assert record.result.verified_gamma == start.verified_gamma
+
+
+PEAKED_PROBLEM = InnerLoopProblem(
+    integral_weight(2, 0.022490546058357805),
+    0.00010519618738232224 * (s / 6.807693586937413e-05 + 1) / (s / 1.9953848777458363 + 1))
+
+
+@pytest.mark.parametrize("numerator, denominator", [
+    ([1.0, 37.33989413006697, 201.4449606871723, 580.6227233184977],
+     [1.0, 37.33989413006697, 201.4449606871723, 607.8947597208679, 785.9554395293848,
+      0.0007261813718144862]),
+    ([1.0, 6.214189037985079, 19.889567103343367],
+     [1.0, 6.214189037985079, 19.889567103343367, 28.20901254363853, 0.9521556814905086,
+      0.2979012827094087, 9.476855041709312e-07]),
+])
+def test_certified_gamma_is_not_above_a_dense_grid_when_the_stacked_gain_has_two_peaks(
+        oracle, numerator, denominator):
+    """socp route, Omega(5, 2, 2) and Omega(6, 4, 2): the certified gamma of (29) was
+    1e-3 and 3e-4 above the dense-grid value.  AB13DD returned the stacked gain at
+    w = 0 and the level-set check missed the higher of two peaks (0.25 and 0.70
+    rad/s) because the Hamiltonian's eigenvalues lay far off the imaginary axis."""
+    q_filter = FilterCoefficients(np.array(numerator), np.array(denominator))
+    result = evaluate(PEAKED_PROBLEM, q_filter)
+    dense = oracle.dense_gamma(PEAKED_PROBLEM, q_filter, 1e-9, 1e9, points=200_000)
+    assert result.gamma <= dense.gamma * (1 + 1e-9)
+    assert result.gamma >= dense.gamma * (1 - 1e-6)
