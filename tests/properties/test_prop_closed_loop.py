@@ -51,3 +51,28 @@ def test_direct_closed_loop_designs_on_random_loops(case, time_limit):
     assert result.gamma <= dense * (1 + GRID_TOLERANCE)
     upper = result.bracket.upper
     assert upper is None or upper >= result.gamma * (1 - 1e-6)
+
+
+@settings(max_examples=examples(3))
+@given(case=closed_loop_cases(classical=True), method=st.sampled_from(["binomial", "hinf", "socp"]),
+       time_limit=TIME_LIMITS)
+def test_sufficient_closed_loop_designs_on_random_loops(case, method, time_limit):
+    """The paper's route through (29) with derived weights: the time limit covers the
+    weight derivation too, and the returned filter is verified on (20)."""
+    options = {"formulation": "sufficient"} if method == "socp" else {}
+    outcome = run(design, case.problem, case.structure, method=method, time_limit=time_limit,
+                  **options)
+    log("closed loop sufficient", method, case, outcome, time_limit=time_limit)
+    check_time(outcome, time_limit)
+    if outcome.error is not None:
+        check_search_error(outcome, time_limit, (TimeLimitError,))
+        return
+    result = outcome.result
+    coefficients = as_filter_coefficients(result.q_filter)
+    assert coefficients.relative_degree == case.structure.relative_degree
+    assert coefficients.internal_model_order == case.structure.internal_model_order
+    fresh = evaluate(case.problem, result.q_filter)
+    assert abs(result.gamma - fresh.gamma) <= GAMMA_TOLERANCE * max(fresh.gamma, 1e-300)
+    # the (29) design on the derived weights is a verified design of its own
+    inner = result.inner_design
+    assert inner.gamma == evaluate(result.derived_weights.problem, inner.q_filter).gamma
