@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qconvex import design
-from qconvex.errors import SolverError, TimeLimitError
+from qconvex.errors import InvalidStructureError, SolverError, TimeLimitError
 
 from checks import check_design, check_search_error, check_time, log, run
 from strategies import examples, inner_loop_cases
@@ -27,6 +27,10 @@ def test_hinf_designs_on_random_problems(case, reduce_order, time_limit):
     log("hinf", "hinf", case, outcome, time_limit=time_limit, reduce_order=reduce_order)
     if outcome.error is not None:
         check_time(outcome, time_limit)
+        if reduce_order and isinstance(outcome.error, InvalidStructureError):
+            # documented: a full-order Q of order below n has nothing to reduce
+            assert "nothing to reduce" in str(outcome.error)
+            return
         # a SolverError carries the certified bracket: the synthesis found no candidate
         # that survives verification (clustered roots of a full-order Q over many decades)
         check_search_error(outcome, time_limit, (TimeLimitError, SolverError))
