@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -444,6 +445,10 @@ def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure
             status, message = result.status, result.message
         else:
             status, message = Status.CONVERGED, "pole updates: " + record.message
+    if status is Status.CONVERGED and deadline.expired():
+        # a search step (bandwidth scan, pole updates) was cut short or skipped
+        status, message = Status.TIME_LIMIT, (f"time limit of {deadline.time_limit} s reached"
+                                              + (f"; {message}" if message else ""))
     return PoleChoice(result=result, source=source, family=family, bandwidth=bandwidth,
                       gamma_path=path, n_updates=n_updates, n_solves=solves,
                       scan_bandwidths=scan_b, scan_gammas=scan_g, status=status, message=message,
@@ -499,6 +504,13 @@ def _family_start(options: ConvexRouteOptions, problem: StackedProblem, structur
     if best is None:
         if candidate is not None:
             return candidate, "hinf start", None, None, (), (), solves
+        if deadline.expired():
+            raise TimeLimitError(
+                f"the time limit of {deadline.time_limit} s was reached during the bandwidth "
+                f"search of the families {families} before a verified filter of {structure}; "
+                "raise time_limit",
+                bracket=GammaBracket(0.0, None), status=Status.TIME_LIMIT,
+            )
         raise InfeasibleError(
             f"no bandwidth of the families {families} gives a filter of {structure} with "
             f"||{problem.ROW_LABELS[1]}||_inf < 1 on the grid; give poles explicitly or "
@@ -511,6 +523,12 @@ def _family_start(options: ConvexRouteOptions, problem: StackedProblem, structur
                                 active=best.result.active_grid)
     scan = (best.bandwidths, best.gammas)
     solves += result.n_solves
+    if result.coefficients is None or result.verified_gamma < best.result.verified_gamma:
+        # the re-solve at the full tolerance was cut short (deadline) or found less:
+        # the scan's verified design is what is known
+        result = dataclasses.replace(best.result, status=result.status, message=(
+            f"the re-solve at the full tolerance stopped ({result.status.value}: "
+            f"{result.message}); the bandwidth scan's verified design is returned"))
     if candidate is not None and candidate.verified_gamma > result.verified_gamma:
         return candidate, "hinf start", best.family, best.bandwidth, *scan, solves
     return result, "bandwidth search", best.family, best.bandwidth, *scan, solves
