@@ -182,8 +182,14 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
     d_norm = float(np.linalg.svd(system.d, compute_uv=False)[0])
     eigenvalues = np.linalg.eigvals(system.a)
     magnitudes = np.abs(eigenvalues)
-    # A is stable, so no eigenvalue is zero; the band spans them with a decade to spare.
-    low, high = magnitudes.min() / 10.0, magnitudes.max() * 10.0
+    # A is stable, so no eigenvalue is zero, but one far below the others can be
+    # computed as 0 (a pole at -lambda = -1e-8 rad/s next to poles at 1e6 rad/s in
+    # an ill-conditioned cascade: math domain error); the band spans the nonzero
+    # magnitudes with a decade to spare.
+    nonzero = magnitudes[magnitudes > 0.0]
+    if nonzero.size == 0:
+        nonzero = np.ones(1)
+    low, high = nonzero.min() / 10.0, nonzero.max() * 10.0
     decades = max(math.log10(high / low), 1.0)
     grid = np.logspace(math.log10(low), math.log10(high), int(SAMPLES_PER_DECADE * decades) + 2)
     candidates = np.concatenate([[0.0], magnitudes, np.abs(eigenvalues.imag), grid])
