@@ -46,14 +46,15 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
+import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InvalidStructureError
+from .errors import InvalidStructureError, SolverError
 from .norms import NORM_TOLERANCE, hinf_norm
 from .problem import StackedProblem
 from .qfilter import FilterCoefficients, as_filter_coefficients
 from . import polynomial
-from .realization import Realization, companion, parallel, series, stack_outputs, zpk_cascade
+from .realization import Realization, companion, parallel, series, stack_outputs
 from .structure import Structure
 from .weights import RationalWeight
 
@@ -67,6 +68,11 @@ __all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma"]
 GAMMA_TOLERANCE = 1e-8
 #: Newton/secant steps allowed in :func:`evaluate` before it reports the bracket.
 MAX_GAMMA_ITERATIONS = 60
+#: Log-spaced exact samples per decade of the cross-check (:func:`_cross_check`).
+CROSS_CHECK_SAMPLES_PER_DECADE = 10
+#: Relative slack of the cross-check: the norms are accurate to 1e-10, the pointwise
+#: values to rounding; a larger contradiction is a failed norm computation.
+CROSS_CHECK_SLACK = 1e-7
 
 
 @dataclass(frozen=True, repr=False)
@@ -226,6 +232,32 @@ def gridded_gamma(problem: StackedProblem, q_filter: object, omega: ArrayLike) -
     return _grid_gamma(np.abs(performance), np.abs(robustness))[0]
 
 
+def candidate_gamma(problem: StackedProblem, q_filter: object) -> float:
+    """The verified gamma of a search candidate, 0 when it cannot be verified.
+
+    For the searches (bandwidth scans, pole and reduction searches, the H-infinity
+    candidates): a candidate whose norms the evaluator cannot compute consistently
+    (:class:`qconvex.SolverError`, e.g. the cross-check of :func:`evaluate` on a
+    realisation whose poles span too many decades) is not accepted, and the search
+    goes on.  The design a route returns is evaluated again by
+    :func:`qconvex.design`, where such a failure is an error.
+
+    Parameters
+    ----------
+    problem : StackedProblem
+    q_filter : control.TransferFunction or FilterCoefficients
+
+    Returns
+    -------
+    float
+        ``evaluate(problem, q_filter).gamma``, or 0.0 on SolverError.
+    """
+    try:
+        return evaluate(problem, q_filter).gamma
+    except SolverError:
+        return 0.0
+
+
 def _grid_gamma(a: NDArray, b: NDArray) -> tuple[float, int]:
     if np.any(b >= 1.0):
         return 0.0, int(np.argmax(b))
@@ -371,6 +403,7 @@ def evaluate(
         performance.value, performance.peak_frequency, robustness.value,
         tolerance, max_iterations,
     )
+    _cross_check(problem, coefficients, poles, robustness.value, performance.value, lower)
     message = "" if upper - lower <= tolerance * upper else (
         f"gamma bracket [{lower:.6g}, {upper:.6g}] did not close in {max_iterations} steps"
     )
@@ -379,6 +412,83 @@ def evaluate(
         performance_peak_frequency=performance_peak, binding_frequency=binding,
         feasible=lower > 0.0, message=message, **common,
     )
+
+
+def _cross_check(problem: StackedProblem, coefficients: FilterCoefficients,
+                 poles: NDArray[np.complex128], robustness: float, performance: float,
+                 gamma: float) -> None:
+    """Raise SolverError if the Hamiltonian figures contradict exact pointwise values.
+
+    The rows are evaluated exactly (:func:`stacked_responses`) at 0, at every weight
+    corner and filter pole magnitude and on a log grid a decade beyond them.  A norm
+    below a value its row attains, or a certified gamma above the pointwise gamma of
+    (29) at one frequency (which bounds the true gamma from above), can only come from
+    a failed norm computation on an ill-conditioned realisation; it is an error, never
+    a reported figure (issue 7: no unverified claims).  Measured cost: about 0.3 ms.
+    """
+    marks = np.concatenate([problem.characteristic_frequencies(), np.abs(poles)])
+    marks = marks[np.isfinite(marks) & (marks > 0.0)]
+    if marks.size == 0:
+        return
+    low, high = math.log10(marks.min()) - 1.0, math.log10(marks.max()) + 1.0
+    grid = np.logspace(low, high, int(CROSS_CHECK_SAMPLES_PER_DECADE * (high - low)) + 2)
+    omega = np.unique(np.concatenate([[0.0], marks, grid]))
+    with np.errstate(all="ignore"):
+        rows = stacked_responses(problem, coefficients, omega)
+    a, b = np.abs(rows[0]), np.abs(rows[1])
+    keep = np.isfinite(a) & np.isfinite(b)
+    omega, a, b = omega[keep], a[keep], b[keep]
+    if omega.size == 0:
+        return
+    contradictions = []
+    for label, values, norm in ((problem.ROW_LABELS[1], b, robustness),
+                                (problem.ROW_LABELS[0], a, performance)):
+        index = int(np.argmax(values))
+        if values[index] > norm * (1.0 + CROSS_CHECK_SLACK):
+            contradictions.append(f"|{label}| = {values[index]:.10g} at {omega[index]:.6g} rad/s "
+                                  f"exceeds its computed norm {norm:.10g}")
+    if gamma > 0.0:
+        bound, where = _refined_grid_gamma(problem, coefficients, omega, a, b)
+        if gamma > bound * (1.0 + CROSS_CHECK_SLACK):
+            contradictions.append(f"the certified gamma {gamma:.10g} exceeds {bound:.10g}, the "
+                                  f"gamma of {problem.EQUATION} at {where:.6g} rad/s")
+    if contradictions:
+        spread = np.abs(poles)
+        raise SolverError(
+            "the evaluation is inconsistent: " + "; ".join(contradictions)
+            + f"; the norm computation failed on an ill-conditioned realisation (filter poles "
+            f"from {spread.min():.3g} to {spread.max():.3g} rad/s); rescale the weights or "
+            "report the problem"
+        )
+
+
+def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
+                        omega: NDArray[np.float64], a: NDArray[np.float64],
+                        b: NDArray[np.float64]) -> tuple[float, float]:
+    """The smallest pointwise gamma of (29) near the sampled minimum, and where.
+
+    The sampled minimum is refined by a bounded scalar search in log frequency
+    between its neighbours, so that the cross-check compares the certified gamma
+    with a value close to the true minimum (every pointwise value bounds the true
+    gamma from above).
+    """
+    bound, index = _grid_gamma(a, b)
+    where = float(omega[index])
+    if bound <= 0.0 or index == 0 or index == omega.size - 1:
+        return bound, where
+
+    def pointwise(log_omega: float) -> float:
+        with np.errstate(all="ignore"):
+            rows = stacked_responses(problem, coefficients, np.array([10.0 ** log_omega]))
+        value = _grid_gamma(np.abs(rows[0]), np.abs(rows[1]))[0]
+        return value if math.isfinite(value) else math.inf
+
+    low, high = math.log10(omega[index - 1]), math.log10(omega[index + 1])
+    found = scipy.optimize.minimize_scalar(pointwise, bounds=(low, high), method="bounded",
+                                           options={"xatol": 1e-9, "maxiter": 60})
+    if math.isfinite(found.fun) and found.fun < bound:
+        return float(found.fun), float(10.0 ** found.x)
+    return bound, where
 
 
 def _evaluate_other(problem: object, q_filter: object, tolerance: float,

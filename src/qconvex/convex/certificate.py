@@ -35,6 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..evaluation import Evaluation, evaluate
+from ..errors import SolverError
 from ..domains import domain_of
 from ..limits import Deadline
 from ..problem import StackedProblem
@@ -156,9 +157,17 @@ def base_grid(problem: StackedProblem, settings: FixedPoleSettings,
 
 
 def continuous_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
-                     formulation: str) -> tuple[float, list[float], Evaluation]:
-    """The verified gamma of a formulation and the frequencies that bind it."""
-    evaluation = evaluate(problem, coefficients)
+                     formulation: str) -> tuple[float, list[float], Evaluation | None]:
+    """The verified gamma of a formulation and the frequencies that bind it.
+
+    A candidate the evaluator cannot verify (SolverError: inconsistent norms on an
+    ill-conditioned realisation) counts as gamma 0, with no binding frequency and
+    no evaluation.
+    """
+    try:
+        evaluation = evaluate(problem, coefficients)
+    except SolverError:
+        return 0.0, [], None
     if formulation == "stacked":
         value = evaluation.gamma
         binding = [evaluation.binding_frequency]

@@ -46,7 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import InvalidWeightError
-from ..evaluation import evaluate
+from ..evaluation import candidate_gamma
 from ..problem import InnerLoopProblem, StackedProblem
 from ..realization import Realization, companion, series, stack_outputs
 from ..weights import RationalWeight
@@ -239,4 +239,4 @@ def exact_gamma(problem: InnerLoopProblem, denominator: ScaledFilter,
         coefficients = candidate.coefficients()
     except ValueError:
         return 0.0
-    return evaluate(problem, coefficients).gamma
+    return candidate_gamma(problem, coefficients)

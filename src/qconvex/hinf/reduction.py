@@ -47,7 +47,7 @@ import scipy.optimize
 import slycot
 from numpy.typing import NDArray
 
-from ..evaluation import evaluate, gridded_gamma
+from ..evaluation import candidate_gamma, gridded_gamma
 from ..families import family_denominator
 from ..grids import frequency_grid
 from ..limits import Deadline, DeadlineExpired
@@ -210,7 +210,7 @@ def _refine(problem: InnerLoopProblem, top: tuple, bases: dict, structure: Struc
                                       structure, w0, weight, omega)
         except ValueError:
             return 0.0
-        value = evaluate(problem, candidate).gamma
+        value = candidate_gamma(problem, candidate)
         found.append((value, pole_set, float(np.exp(log_alpha)), weight, candidate))
         return -value
 
@@ -287,7 +287,7 @@ def reduce_filter(problem: InnerLoopProblem, full: FilterCoefficients, full_gamm
         screened.insert(0, refined)
     best: ReducedFilter | None = None
     for _, pole_set, alpha, weight, candidate in screened[:VERIFIED_CANDIDATES]:
-        gamma = evaluate(problem, candidate).gamma
+        gamma = candidate_gamma(problem, candidate)
         if best is None or gamma > best.gamma:
             best = ReducedFilter(candidate, gamma, tuple(float(v) for v in hsv), pole_set, alpha, weight)
     assert best is not None

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import InvalidStructureError
+from ..errors import InvalidStructureError, SolverError
 from ..evaluation import evaluate
 from ..limits import Deadline, DeadlineExpired
 from ..problem import InnerLoopProblem
@@ -547,7 +547,10 @@ def _candidate(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float) -
         return Candidate(gamma, 0.0, None,
                          f"relative degree {coefficients.relative_degree} != k = "
                          f"{setup.relative_degree}", fastest, moved_zeros)
-    evaluation = evaluate(problem, coefficients)
+    try:
+        evaluation = evaluate(problem, coefficients)
+    except SolverError as error:
+        return Candidate(gamma, 0.0, None, f"not verifiable: {error}", fastest, moved_zeros)
     message = "" if evaluation.feasible else evaluation.message
     return Candidate(gamma, evaluation.gamma, coefficients, message, fastest, moved_zeros)
 

@@ -28,7 +28,7 @@ import numpy as np
 import scipy.optimize
 
 from ..errors import InfeasibleError, TimeLimitError
-from ..evaluation import evaluate
+from ..evaluation import candidate_gamma
 from ..families import classical_filter
 from ..limits import Deadline, DeadlineExpired
 from ..problem import InnerLoopProblem
@@ -209,7 +209,7 @@ class _BandwidthSearch:
         self.count += 1
         bandwidth = math.exp(log_bandwidth)
         coefficients = classical_filter(self.family, self.structure, bandwidth)
-        value = evaluate(self.problem, coefficients).gamma
+        value = candidate_gamma(self.problem, coefficients)
         self.scan.append((bandwidth, value))
         if value > self.best_gamma:
             self.best_gamma, self.best_bandwidth, self.best_filter = value, bandwidth, coefficients
