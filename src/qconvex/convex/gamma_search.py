@@ -15,13 +15,19 @@ t*(gamma) drive the search:
   evaluated by the caller (``achieved``: its gamma on the grid, or on continuous
   frequency), and that achieved gamma is at least g / t for a solve with t <= 1.
 
-Between the bounds the next gamma comes from a secant step on log t against
-log gamma, whose slope lies in [0, 1] by the two facts above (measured: nearly
-constant), through the two solves that bracket t = 1 (or the two nearest, to
-extrapolate; one solve uses a prior slope of 1/2), nudged by a
-quarter of the tolerance towards the looser end of the bracket, and safeguarded
-as in Dekker's method: steps are kept inside the bracket, and after two model steps
-in a row that did not halve it the next gamma is the geometric midpoint.  The search stops when (upper - lower) <= tolerance * upper, after
+Between the bounds the next gamma comes from a secant step on t^2 against
+gamma^2 through the two solves that bracket t = 1 (or the two nearest, to
+extrapolate; one solve alone uses a prior slope, half its chord t^2 / gamma^2).
+In these coordinates the slope lies in [0, t^2 / gamma^2] by the two facts above,
+the robustness-only solve at gamma = 0 is a model point like any other, and the
+model is exact for a single binding frequency with a fixed filter
+(t^2 = gamma^2 |u|^2 + |v|^2), which matters when ||W_TD Q|| nearly binds on its
+own: there t* is nearly flat in gamma and a secant on log t against log gamma,
+whose slope is then tiny, creeps (measured: 15-25 solves instead of 4-6).  The
+step is nudged by a quarter of the tolerance towards the looser end of the
+bracket, and safeguarded as in Dekker's method: steps are kept inside the bracket,
+and after two model steps in a row that did not halve it the next gamma is the
+geometric midpoint.  The search stops when (upper - lower) <= tolerance * upper, after
 ``max_solves`` solves, at the deadline, or after ``max_failures`` consecutive
 unusable solves (stalled); whatever happens it returns the bracket, the best filter
 and every solve's status.  An inaccurate or failed solve is "unknown", never
@@ -44,15 +50,17 @@ from .socp import PeakSolution, SolveOutcome
 
 __all__ = ["GammaSearchSettings", "GammaSearchResult", "search_gamma"]
 
-#: Slope of log t* against log gamma assumed when only one solve is known (it lies
-#: in [0, 1]; measured values on the built-in problems are 0.3-0.6).
+#: Slope of t*^2 against gamma^2 assumed when only one solve is known, as a fraction
+#: of its chord t^2 / gamma^2 (the slope lies in [0, 1] times the chord; 1/2 is the
+#: prior of the equivalent log-log secant).
 _PRIOR_SLOPE = 0.5
 #: Relative shortfall of the achieved gamma, below the solved-for gamma of a solve
 #: that claims t <= 1, at which the solve is treated as unusable (e.g. its filter is
 #: unstable between grid points).
 _CONSISTENCY = 1e-6
-#: Smallest slope used in an extrapolating secant step (keeps steps finite).
-_MIN_SLOPE = 0.05
+#: Smallest secant slope, as a fraction of the chord t^2 / gamma^2 (keeps the step
+#: finite; the bracket and the expansion bound it anyway).
+_MIN_SLOPE = 1e-9
 
 
 @dataclass(frozen=True)
@@ -132,22 +140,26 @@ class GammaSearchResult:
         return self.status is Status.CONVERGED
 
 
-def _log_secant(a: tuple[float, float], b: tuple[float, float] | None,
-                slope_range: tuple[float, float], prior: float) -> float:
-    """gamma where the log-log line through two (gamma, t) solves reaches t = 1.
+def _secant(a: tuple[float, float], b: tuple[float, float] | None) -> float:
+    """gamma where the line through two (gamma^2, t^2) solves reaches t = 1.
 
-    With one point the slope is ``prior``.  The slope d log t / d log gamma lies in
-    [0, 1] (t* nondecreasing, t*/gamma nonincreasing), so it is clipped to
-    ``slope_range`` within that interval.
+    With one point the slope is ``_PRIOR_SLOPE`` times its chord t^2 / gamma^2.  The
+    slope lies in [0, chord] (t* nondecreasing, t*/gamma nonincreasing); it is
+    clipped to [``_MIN_SLOPE`` chord, chord] with the chord of the point of larger
+    gamma (the smaller chord).
     """
     (ga, ta) = a
-    slope = prior
-    if b is not None:
-        gb, tb = b
-        if gb != ga and tb > 0 and ta > 0:
-            slope = math.log(tb / ta) / math.log(gb / ga)
-    slope = min(max(slope, slope_range[0]), slope_range[1])
-    return ga * math.exp(-math.log(ta) / slope)
+    if b is None or b[0] == ga:
+        chord = ta**2 / ga**2
+        slope = _PRIOR_SLOPE * chord
+    else:
+        (gb, tb) = b
+        if gb < ga:
+            (ga, ta), (gb, tb) = (gb, tb), (ga, ta)
+        chord = tb**2 / gb**2
+        slope = (tb**2 - ta**2) / (gb**2 - ga**2)
+    slope = min(max(slope, _MIN_SLOPE * chord), chord)
+    return math.sqrt(max(ga**2 + (1.0 - ta**2) / slope, 0.0))
 
 
 def search_gamma(
@@ -287,17 +299,16 @@ def _next_gamma(lo: float, hi: float | None, points: list[tuple[float, float]],
         # after an unusable solve: bisect towards it (it is not a bound)
         top = min(top, last_failed)
         return math.sqrt(lo * top) if top > lo else lo * (1.0 + tol)
-    measured = [p for p in points if p[0] > 0 and p[1] > 0]
+    measured = [p for p in points if p[1] > 0]
     feasible = sorted(p for p in measured if p[1] <= 1.0)
     infeasible = sorted(p for p in measured if p[1] > 1.0)
-    slopes = (_MIN_SLOPE, 1.0)
     if feasible and infeasible:
-        root = _log_secant(feasible[-1], infeasible[0], slopes, _PRIOR_SLOPE)
+        root = _secant(feasible[-1], infeasible[0])
     elif len(measured) >= 2:
         near = sorted(measured, key=lambda p: abs(math.log(p[1])))[:2]
-        root = _log_secant(near[0], near[1], slopes, _PRIOR_SLOPE)
-    elif measured:
-        root = _log_secant(measured[0], None, slopes, _PRIOR_SLOPE)
+        root = _secant(near[0], near[1])
+    elif measured and measured[0][0] > 0:
+        root = _secant(measured[0], None)
     else:
         return math.sqrt(lo * top) if hi is not None else top
     # nudge towards the looser end so the next solve tightens it
