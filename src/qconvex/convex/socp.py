@@ -13,7 +13,9 @@ with two cones |gamma u_j| <= t - 1 + Re rho_j and |v_j| <= t - 1 + Re rho_j
 always feasible (t large), so gamma is accepted iff t*(gamma) <= 1 and no
 infeasibility certificate is ever needed (DESIGN.md section 3).  An optional trust
 region |rho_j - 1| <= r (one 3-cone per frequency, and the same bound on the limit
-at infinite frequency) is used by the pole update.
+at infinite frequency) is used by the convex-concave pole update, and optional
+linear bounds B y <= c (``bounds``) or a ball ||S y|| <= r (``ball``) by the
+trust-region pole search.
 
 The solver's dual objective is a lower bound on t*(gamma): it certifies gamma
 infeasible on the grid when it exceeds 1, and the primal y gives, through
@@ -105,6 +107,12 @@ class PeakSolution:
         Seconds.
     solver_status : str
         Clarabel's own status string.
+    duals : ndarray or None
+        The cone duals z of the frequency constraints, one row per frequency (5
+        entries for "stacked", 6 for "separate", in the order of the slack
+        (t - 1 + Re rho, gamma u, v), resp. (t - 1 + Re rho, gamma u, t - 1 + Re rho, v)),
+        when solved; they give the derivative of t* with respect to the data
+        (:mod:`.pole_gradient`).
     """
 
     gamma: float
@@ -115,6 +123,7 @@ class PeakSolution:
     iterations: int
     solve_time: float
     solver_status: str
+    duals: NDArray[np.float64] | None = None
 
 
 def _cone_blocks(rows: AffineRows, gamma: float, formulation: str) -> tuple[list, list, list]:
@@ -156,6 +165,8 @@ def solve_peak(
     leading_row: NDArray[np.float64] | None = None,
     time_limit: float | None = None,
     stability_rows: NDArray[np.float64] | None = None,
+    bounds: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None,
+    ball: tuple[NDArray[np.float64], float] | None = None,
 ) -> PeakSolution:
     """Solve min t of the module notes at one gamma with Clarabel.
 
@@ -178,6 +189,11 @@ def solve_peak(
     stability_rows : ndarray, optional
         Real matrix R with Re rho - 1 = R @ y on a stability grid; the linear
         constraints Re rho >= 1 - trust_radius keep the pole update stable.
+    bounds : (ndarray, ndarray), optional
+        (B, c): the linear constraints B @ y <= c (a box trust region of the
+        trust-region pole search).
+    ball : (ndarray, float), optional
+        (S, r): the second-order cone ||S @ y||_2 <= r (a ball trust region).
 
     Returns
     -------
@@ -207,6 +223,22 @@ def solve_peak(
             a_blocks.append(a)
             b_blocks.append(np.full(2, trust_radius))
             cones = cones + [clarabel.NonnegativeConeT(2)]
+    if bounds is not None:
+        rows_b, limits = bounds
+        a = np.zeros((rows_b.shape[0], p + 1))
+        a[:, 1:] = rows_b
+        a_blocks.append(a)
+        b_blocks.append(np.asarray(limits, dtype=float))
+        cones = cones + [clarabel.NonnegativeConeT(rows_b.shape[0])]
+    if ball is not None:
+        shape, radius = ball
+        a = np.zeros((shape.shape[0] + 1, p + 1))
+        a[1:, 1:] = -shape
+        b = np.zeros(shape.shape[0] + 1)
+        b[0] = radius
+        a_blocks.append(a)
+        b_blocks.append(b)
+        cones = cones + [clarabel.SecondOrderConeT(shape.shape[0] + 1)]
     a_matrix = scipy.sparse.csc_matrix(np.vstack(a_blocks))
     b_vector = np.concatenate(b_blocks)
     q_vector = np.zeros(p + 1)
@@ -233,9 +265,13 @@ def solve_peak(
     else:
         outcome = SolveOutcome.FAILED
     lower = float(solution.obj_val_dual) if outcome is SolveOutcome.SOLVED else None
+    duals = None
+    if outcome is SolveOutcome.SOLVED:
+        width = 5 if formulation == "stacked" else 6
+        duals = np.asarray(solution.z, dtype=float)[: rows.size * width].reshape(rows.size, width)
     return PeakSolution(
         gamma=float(gamma), outcome=outcome,
         t=float(x[0]) if finite else float("nan"), t_lower=lower,
         y=x[1:].copy() if finite else None, iterations=int(solution.iterations),
-        solve_time=float(solution.solve_time), solver_status=status,
+        solve_time=float(solution.solve_time), solver_status=status, duals=duals,
     )
