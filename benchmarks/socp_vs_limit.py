@@ -1,34 +1,35 @@
 """Benchmark (b): verified gamma of the convex routes as a fraction of the H-infinity limit.
 
-For the built-in two-inertia joint (k = 2, q = 0, 1, 2) and n = k + q + 1 ... k + q + 4:
+For each built-in case (``--case NAME``, repeatable; default: every case of
+:data:`qconvex.cases.CASE_NAMES`), q = 0, 1, 2 and n = k + q + 1 ... k + q + 4:
 
 * ``family``: socp, family poles with bandwidth search (``pole_updates=0``,
   ``hinf_start=False``);
-* ``fam+upd``: socp, the family start with convex-concave pole updates (the default
-  before the H-infinity start, ``hinf_start=False``);
+* ``fam+upd``: socp, the family start with convex-concave pole updates
+  (``hinf_start=False``);
 * ``hinf``: socp with ``poles="hinf"``, the poles of the full-order H-infinity Q without
   its artefacts, reduced to order n (no updates);
 * ``hinf+upd``: the same start with the default number of pole updates;
-* ``default``: socp with the default search (H-infinity start and families, the better
-  one gets the updates, both skipped near the certified bound);
+* ``default``: socp with the default search;
 * ``lmi``: lmi with the default pole choice;
 
 each as a fraction of the verified full-order H-infinity limit
-``qconvex.hinf_limit(problem, k).gamma`` and of its certified upper bound ``.upper``
-(which bounds every filter of relative degree k), with the time of each design
-(same process, one after the other).
+``qconvex.hinf_limit(problem, k).gamma`` (``--upper``: also of its certified upper bound
+``.upper``, which bounds every filter of relative degree k), with the time of each design
+(same process, one after the other).  ``--variants a,b`` runs a subset.
 
-Run: ``python benchmarks/socp_vs_limit.py``  (about four minutes on 2 cores)
+Run: ``python benchmarks/socp_vs_limit.py [--case two_inertia_joint] [--variants default,lmi]``
 """
 
 from __future__ import annotations
 
+import argparse
 import math
 import time
 
 import qconvex
 from qconvex import Structure, design, hinf_limit
-from qconvex.cases import load_case
+from qconvex.cases import CASE_NAMES, load_case
 from qconvex.routes.socp import DEFAULT_POLE_UPDATES
 
 TIME_LIMIT = 60.0
@@ -48,39 +49,47 @@ def _cell(value: float, reference: float | None) -> str:
     return f"{value / reference:.4f}"
 
 
-def run(orders_above: int = 4) -> None:
-    case = load_case("two_inertia_joint")
-    k = case.relative_degree
-    names = [name for name, _, _ in VARIANTS]
-    print("(b) verified gamma / full-order H-infinity limit (two_inertia_joint, k = 2)\n")
-    print("Each cell: gamma / limit.gamma  (gamma / limit.upper); '-' = the variant raised "
-          "(InfeasibleError: the reduced H-infinity poles admit no ||W_TD Q|| < 1).\n")
-    header = ["q", "n", "limit.gamma", "limit.upper"] + names
+def run(cases: tuple[str, ...] = ("two_inertia_joint",), variants: tuple[str, ...] | None = None,
+        orders_above: int = 4, upper: bool = False, time_limit: float = TIME_LIMIT) -> None:
+    chosen = [v for v in VARIANTS if variants is None or v[0] in variants]
+    names = [name for name, _, _ in chosen]
+    print("(b) verified gamma / full-order H-infinity limit; '-' = the variant raised "
+          "(e.g. InfeasibleError: the reduced H-infinity poles admit no ||W_TD Q|| < 1).")
+    print("Each cell: gamma / limit.gamma" + ("  (gamma / limit.upper)" if upper else "") + "\n")
+    header = ["case", "q", "n", "limit.gamma", "limit.upper"] + names
     rows, times = [], []
-    for q in (0, 1, 2):
-        problem = case.inner_loop_problem(q)
-        start = time.perf_counter()
-        limit = hinf_limit(problem, k)
-        limit_time = time.perf_counter() - start
-        for n in range(k + q + 1, k + q + 1 + orders_above):
-            structure = Structure(n, k, q)
-            cells, spent = [], []
-            for name, method, options in VARIANTS:
-                start = time.perf_counter()
-                try:
-                    value = design(problem, structure, method=method, time_limit=TIME_LIMIT,
-                                   **options).gamma
-                except qconvex.QconvexError:
-                    value = math.nan
-                spent.append(time.perf_counter() - start)
-                cells.append(f"{_cell(value, limit.gamma)} ({_cell(value, limit.upper)})")
-            rows.append([str(q), str(n), f"{limit.gamma:.6g}", f"{limit.upper:.6g}"] + cells)
-            times.append([str(q), str(n), f"{limit_time:.2f}"] + [f"{t:.1f}" for t in spent])
-            print(" ".join(rows[-1]), "|", " ".join(times[-1][2:]), flush=True)
+    for case_name in cases:
+        case = load_case(case_name)
+        k = case.relative_degree
+        for q in (0, 1, 2):
+            problem = case.inner_loop_problem(q)
+            start = time.perf_counter()
+            limit = hinf_limit(problem, k)
+            limit_time = time.perf_counter() - start
+            for n in range(k + q + 1, k + q + 1 + orders_above):
+                structure = Structure(n, k, q)
+                cells, spent = [], []
+                for name, method, options in chosen:
+                    start = time.perf_counter()
+                    try:
+                        value = design(problem, structure, method=method, time_limit=time_limit,
+                                       **options).gamma
+                    except qconvex.QconvexError:
+                        value = math.nan
+                    spent.append(time.perf_counter() - start)
+                    cell = _cell(value, limit.gamma)
+                    if upper:
+                        cell += f" ({_cell(value, limit.upper)})"
+                    cells.append(cell)
+                rows.append([case_name, str(q), str(n), f"{limit.gamma:.6g}",
+                             f"{limit.upper:.6g}"] + cells)
+                times.append([case_name, str(q), str(n), f"{limit_time:.2f}"]
+                             + [f"{t:.1f}" for t in spent])
+                print(" ".join(rows[-1]), "|", " ".join(times[-1][3:]), flush=True)
     print()
     _table(header, rows)
     print("Time of each design [s] (hinf_limit: the full-order H-infinity search alone):\n")
-    _table(["q", "n", "hinf_limit"] + names, times)
+    _table(["case", "q", "n", "hinf_limit"] + names, times)
 
 
 def _table(header: list[str], rows: list[list[str]]) -> None:
@@ -93,5 +102,20 @@ def _table(header: list[str], rows: list[list[str]]) -> None:
     print()
 
 
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--case", action="append", choices=CASE_NAMES,
+                        help="a built-in case (repeatable; default: all)")
+    parser.add_argument("--variants", default=None,
+                        help="comma-separated subset of " + ",".join(v[0] for v in VARIANTS))
+    parser.add_argument("--upper", action="store_true", help="also print gamma / limit.upper")
+    parser.add_argument("--time-limit", type=float, default=TIME_LIMIT,
+                        help="time_limit of each design (s)")
+    args = parser.parse_args()
+    variants = None if args.variants is None else tuple(args.variants.split(","))
+    run(tuple(args.case) if args.case else CASE_NAMES, variants, upper=args.upper,
+        time_limit=args.time_limit)
+
+
 if __name__ == "__main__":
-    run()
+    main()
