@@ -35,9 +35,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..evaluation import Evaluation, evaluate
-from ..grids import frequency_grid, validate_grid
+from ..domains import domain_of
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..qfilter import FilterCoefficients
 from ..results import Status
 from .frequency_data import AffineRows, affine_rows, apply_step
@@ -142,19 +142,20 @@ class FixedPoleResult:
     outcomes: tuple[str, ...] = ()
 
 
-def base_grid(problem: InnerLoopProblem, settings: FixedPoleSettings,
+def base_grid(problem: StackedProblem, settings: FixedPoleSettings,
               poles: ArrayLike = ()) -> NDArray[np.float64]:
     """The base grid: the data frequencies, the user's grid, or a log grid with the poles."""
+    domain = domain_of(problem)
     data = problem.data_frequencies()
     if data is not None:
-        return data if settings.grid is None else validate_grid(problem, settings.grid)
+        return data if settings.grid is None else domain.validate_grid(problem, settings.grid)
     if settings.grid is not None:
-        return validate_grid(problem, settings.grid)
+        return domain.validate_grid(problem, settings.grid)
     magnitudes = np.abs(np.asarray(poles, dtype=complex))
-    return frequency_grid(problem, settings.grid_points, settings.grid_decades, include=magnitudes)
+    return domain.frequency_grid(problem, settings.grid_points, settings.grid_decades, include=magnitudes)
 
 
-def continuous_gamma(problem: InnerLoopProblem, coefficients: FilterCoefficients,
+def continuous_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
                      formulation: str) -> tuple[float, list[float], Evaluation]:
     """The verified gamma of a formulation and the frequencies that bind it."""
     evaluation = evaluate(problem, coefficients)
@@ -182,7 +183,7 @@ def _local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> 
     return minima[order][:limit]
 
 
-def _window_minima(problem: InnerLoopProblem, current: ScaledFilter, grid: NDArray,
+def _window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
                    centres: NDArray[np.int64], formulation: str) -> tuple[NDArray, NDArray]:
     """Minima of the ratio on fine windows around the given base-grid indices."""
     low = grid[np.maximum(centres - 1, 0)]
@@ -197,7 +198,7 @@ def _window_minima(problem: InnerLoopProblem, current: ScaledFilter, grid: NDArr
 
 
 def design_fixed_poles(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     denominator: ScaledFilter,
     settings: FixedPoleSettings,
     deadline: Deadline,
@@ -208,7 +209,7 @@ def design_fixed_poles(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
         W_C and W_TD.
     denominator : ScaledFilter
         The fixed denominator N (its free numerator is ignored).
@@ -233,6 +234,15 @@ def design_fixed_poles(
                          np.zeros(structure.free_coefficients))
     formulation = settings.formulation
     certify = not problem.is_frequency_data
+    if not domain_of(problem).is_stable(start.poles()):
+        # only possible in a domain whose stable region is bounded (a sampled problem's
+        # delta-disc, e.g. a family bandwidth beyond 2 / Ts): no filter to design
+        return FixedPoleResult(
+            filter=start, coefficients=None, verified_gamma=0.0, gridded_gamma=0.0, upper=None,
+            active_grid=np.zeros(0), base_grid_size=0, n_solves=0, n_iterations=0,
+            n_refinements=0, status=Status.INFEASIBLE,
+            message="the fixed poles are not stable in the problem's domain", certified=certify,
+        )
     omega = base_grid(problem, settings, start.poles()) if grid is None else grid
     base = affine_rows(problem, start, omega)
     transform = base.conditioning_transform()

@@ -30,7 +30,8 @@ feasible and an update never lowers gamma.  a_i = b_i (i <= q) stays linear.  A 
 region |N / N_k - 1| <= r < 1 on the grid and at infinite frequency, and the linear
 constraints Re(N / N_k) >= 1 - r on a dense log grid reaching three decades past
 the grid and the poles, keep Re(N / N_k) > 0 on the imaginary axis, so N has as many
-unstable zeros as N_k (none) by the argument principle; stability is checked on the
+unstable zeros as N_k (none) by the argument principle (for a sampled problem: on the
+unit circle, the problem's :mod:`domain <qconvex.domains>`); stability is checked on the
 roots anyway, and a step whose filter fails that check is discarded by the search.  Each
 update runs the gamma search of :mod:`.gamma_search` on this program, then the new
 poles are re-solved and certified by :func:`.certificate.design_fixed_poles`; the
@@ -47,15 +48,16 @@ import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from .. import polynomial
+from ..domains import domain_of
 from ..errors import InvalidStructureError
 from ..families import FAMILIES, family_denominator
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..results import Status
 from ..structure import Structure
 from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
                           design_fixed_poles)
-from .frequency_data import affine_rows, apply_step
+from .frequency_data import affine_rows, apply_step, denominator_rows
 from .gamma_search import GammaSearchSettings, search_gamma
 from .parametrization import ScaledFilter
 from .socp import solve_peak
@@ -152,7 +154,7 @@ class BandwidthSearch:
 
 
 def bandwidth_search(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     structure: Structure,
     family: str,
     settings: FixedPoleSettings,
@@ -258,23 +260,9 @@ class PoleUpdates:
 #: Factor by which the trust radius shrinks when a pole-update step finds nothing
 #: (at most twice per update).
 STALL_SHRINK = 3.0
-#: Points per decade of the stability grid of a pole update.
-STABILITY_POINTS_PER_DECADE = 30
-#: Decades the stability grid extends beyond the active grid and the poles.
-STABILITY_MARGIN_DECADES = 3.0
 
 
-def _stability_grid(frequencies: NDArray, poles: NDArray) -> NDArray[np.float64]:
-    """Log grid on which Re(N / N_k) >= 1 - r is imposed (argument principle)."""
-    magnitudes = np.abs(poles)
-    low = min(frequencies.min(), magnitudes.min()) * 10.0 ** (-STABILITY_MARGIN_DECADES)
-    high = max(frequencies.max(), magnitudes.max()) * 10.0**STABILITY_MARGIN_DECADES
-    points = int(math.ceil(math.log10(high / low) * STABILITY_POINTS_PER_DECADE))
-    return np.unique(np.concatenate([np.logspace(math.log10(low), math.log10(high), points),
-                                     magnitudes]))
-
-
-def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: NDArray,
+def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: NDArray,
                  settings: FixedPoleSettings, search: GammaSearchSettings, trust_radius: float,
                  deadline: Deadline) -> tuple[ScaledFilter | None, int]:
     """One convex-concave step about ``current``; returns the new filter and solves."""
@@ -286,16 +274,18 @@ def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: 
     leading = transform[n - 1, :] / current.denominator[-1]
     formulation = settings.formulation
 
+    domain = domain_of(problem)
+
     def achieved(y: NDArray) -> float:
         candidate = apply_step(current, transform @ y, free_denominator=True)
-        if not candidate.is_stable():
+        if not domain.is_stable(candidate.poles()):
             return 0.0
         return rows_t.achieved_gamma(y, formulation)
 
     start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), formulation)
-    stability = _stability_grid(frequencies, current.poles())
-    stability_rows = (affine_rows(problem, current, stability, free_denominator=True)
-                      .denominator_matrix @ transform).real
+    stability = domain.stability_grid(frequencies, current.poles())
+    # rho only: the weights need not be known on the stability grid (frequency data)
+    stability_rows = (denominator_rows(current, domain.variable(stability)) @ transform).real
     result = search_gamma(
         lambda g: solve_peak(rows_t, g, settings.solver, formulation, trust_radius=trust_radius,
                              leading_row=leading, time_limit=deadline.remaining(),
@@ -318,7 +308,7 @@ def _update_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: 
 NEAR_ACTIVE_FACTOR = 2.0
 
 
-def _near_active(problem: InnerLoopProblem, result: FixedPoleResult) -> NDArray[np.float64]:
+def _near_active(problem: StackedProblem, result: FixedPoleResult) -> NDArray[np.float64]:
     """The frequencies of ``result.active_grid`` that are near-binding for its filter."""
     omega = result.active_grid
     rows = affine_rows(problem, result.filter, omega)
@@ -327,7 +317,7 @@ def _near_active(problem: InnerLoopProblem, result: FixedPoleResult) -> NDArray[
     return omega[keep]
 
 
-def _checked_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies: NDArray,
+def _checked_step(problem: StackedProblem, current: ScaledFilter, frequencies: NDArray,
                   settings: FixedPoleSettings, trust_radius: float,
                   deadline: Deadline) -> tuple[ScaledFilter | None, NDArray, int]:
     """A convex-concave step whose result holds on the base grid (cutting planes)."""
@@ -358,7 +348,7 @@ def _checked_step(problem: InnerLoopProblem, current: ScaledFilter, frequencies:
 
 
 def update_poles(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     start: FixedPoleResult,
     settings: FixedPoleSettings,
     deadline: Deadline,
@@ -370,7 +360,7 @@ def update_poles(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
         The weights.
     start : FixedPoleResult
         A certified design (its filter is the first linearisation point).
