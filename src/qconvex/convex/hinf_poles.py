@@ -48,7 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import slycot
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ..errors import SolverError
 from ..limits import Deadline
@@ -57,7 +57,7 @@ from ..qfilter import FilterCoefficients
 from ..results import GammaBracket, Status
 from ..structure import Structure
 
-__all__ = ["HinfPoles", "hinf_poles", "split_artefacts", "ARTEFACT_RATIO"]
+__all__ = ["HinfPoles", "hinf_poles", "split_artefacts", "drop_fastest", "ARTEFACT_RATIO"]
 
 #: A pole of the H-infinity Q faster than this times the highest characteristic
 #: frequency of the weights is a synthesis artefact (see the module notes).  Measured
@@ -85,6 +85,8 @@ class HinfPoles:
         scale of Q when the weights have none); the moved poles sit there.
     slow_order : int
         r, the order of the full-order Q without its artefacts.
+    slow_poles : tuple of complex
+        Those r poles (rad/s).
     limit_gamma : float
         Verified gamma of the full-order Q (the H-infinity limit for k).
     upper : float or None
@@ -103,6 +105,7 @@ class HinfPoles:
     limit_gamma: float
     upper: float | None
     riccati_tests: int
+    slow_poles: tuple[complex, ...] = ()
 
 
 def split_artefacts(coefficients: FilterCoefficients, threshold: float) -> tuple[
@@ -224,4 +227,54 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
         artefacts=tuple(complex(p) for p in artefacts), threshold=float(threshold),
         slow_order=r, limit_gamma=float(full.details.full_order_gamma),
         upper=full.upper_bound, riccati_tests=int(full.n_solves),
+        slow_poles=tuple(complex(p) for p in slow_poles),
     )
+
+
+def drop_fastest(poles: ArrayLike, order: int) -> NDArray[np.complex128]:
+    """The ``order`` slowest of the poles: the fastest are dropped one at a time.
+
+    Dropping one pole of a complex pair leaves its partner as a real pole at the
+    pair's magnitude.  This is the start of the default pole search for n < r (see
+    Notes).
+
+    Parameters
+    ----------
+    poles : array_like
+        Stable, conjugate-closed poles (rad/s), at least ``order`` of them.
+    order : int
+        n >= 1.
+
+    Returns
+    -------
+    ndarray of complex
+        n stable, conjugate-closed poles.
+
+    Notes
+    -----
+    For n < r, balanced truncation keeps the Hankel-dominant modes of Q, but
+    ||W_TD Q|| < 1 lives where |W_TD| is large, above the band, and the truncated
+    poles violate it (measured: infeasible on the two-inertia joint, every q).  The
+    fastest poles of the H-infinity Q mostly shape that roll-off (several sit at
+    zeros of W_TD); dropping them and scaling the rest down
+    (:func:`qconvex.convex.poles.scale_search`) gives a feasible start near the
+    optimum of order n: measured on the joint, (n, k, q) = (5, 2, 1), it leads the
+    pole search to 0.973 of the H-infinity limit, against 0.830 for the former
+    default (family start with convex-concave updates).
+
+    Examples
+    --------
+    >>> drop_fastest([-1.0, -10.0 + 10.0j, -10.0 - 10.0j], 2).tolist()
+    [(-14.142135623730951+0j), (-1+0j)]
+    """
+    values = [complex(p) for p in np.asarray(poles, dtype=complex).ravel()]
+    if not 1 <= order <= len(values):
+        raise ValueError(f"order must be in [1, {len(values)}], got {order!r}")
+    values.sort(key=lambda p: (-abs(p), p.imag))
+    while len(values) > order:
+        dropped = values.pop(0)
+        if dropped.imag != 0.0:
+            partner = min(range(len(values)), key=lambda i: abs(values[i] - dropped.conjugate()))
+            values[partner] = complex(-abs(values[partner]), 0.0)
+            values.sort(key=lambda p: (-abs(p), p.imag))
+    return np.array(values, dtype=complex)

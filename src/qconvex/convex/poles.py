@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 import scipy.optimize
@@ -67,6 +68,7 @@ __all__ = [
     "denominator_from_coefficients",
     "BandwidthSearch",
     "bandwidth_search",
+    "scale_search",
     "PoleUpdates",
     "update_poles",
 ]
@@ -193,6 +195,59 @@ def bandwidth_search(
     if corners.size == 0:
         corners = np.array([1.0])
     low, high = corners[0] * 10.0 ** (-scan_decades), corners[-1] * 10.0**scan_decades
+    return _scan(problem, structure, family,
+                 lambda bandwidth: family_denominator(family, structure.order, bandwidth),
+                 low, high, settings, deadline, scan_points, tolerance)
+
+
+def scale_search(
+    problem: StackedProblem,
+    structure: Structure,
+    poles: ArrayLike,
+    settings: FixedPoleSettings,
+    deadline: Deadline,
+    scan_points: int,
+    scale_range: tuple[float, float],
+    tolerance: float,
+) -> BandwidthSearch:
+    """The best common scaling of a pole set, as :func:`bandwidth_search` for a family.
+
+    Parameters
+    ----------
+    problem, structure
+        The design problem.
+    poles : array_like
+        n stable, conjugate-closed poles (rad/s): the shape.
+    settings : FixedPoleSettings
+        Settings of each fixed-pole design (use a loose tolerance for speed).
+    deadline : Deadline
+        Wall-clock budget.
+    scan_points : int
+        Log-spaced scan points of the scale.
+    scale_range : (float, float)
+        Smallest and largest factor applied to the poles.
+    tolerance : float
+        Relative tolerance of the Brent refinement.
+
+    Returns
+    -------
+    BandwidthSearch
+        ``family`` is "poles" and ``bandwidth`` the geometric mean magnitude of the
+        best scaled poles (rad/s).
+    """
+    shape = np.asarray(poles, dtype=complex)
+    centre = float(np.exp(np.mean(np.log(np.abs(shape)))))
+    return _scan(problem, structure, "poles",
+                 lambda bandwidth: denominator_from_poles(shape * (bandwidth / centre), structure),
+                 centre * scale_range[0], centre * scale_range[1], settings, deadline,
+                 scan_points, tolerance)
+
+
+def _scan(problem: StackedProblem, structure: Structure, family: str,
+          denominator_at: Callable[[float], NDArray], low: float, high: float,
+          settings: FixedPoleSettings, deadline: Deadline, scan_points: int,
+          tolerance: float) -> BandwidthSearch:
+    """Log scan of a bandwidth over [low, high] and a bounded Brent refinement."""
     tried: dict[float, tuple[float, FixedPoleResult | None]] = {}
     count = [0]
 
@@ -200,8 +255,7 @@ def bandwidth_search(
         if deadline.expired():
             return 0.0
         bandwidth = float(math.exp(log_bandwidth))
-        start = ScaledFilter.from_denominator(
-            family_denominator(family, structure.order, bandwidth), structure)
+        start = ScaledFilter.from_denominator(denominator_at(bandwidth), structure)
         result = design_fixed_poles(problem, start, settings, deadline)
         count[0] += result.n_solves
         tried[bandwidth] = (result.verified_gamma, result)

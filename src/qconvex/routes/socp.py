@@ -5,8 +5,10 @@
 1. the denominator N is fixed (given poles, a given polynomial, a named family at
    a bandwidth, or ``poles="hinf"``: the poles of the full-order H-infinity Q
    without its artefacts, reduced to order n, :mod:`qconvex.convex.hinf_poles`) or
-   chosen (the H-infinity poles and a bandwidth search over families, the better of
-   the two, then convex-concave pole updates, :mod:`qconvex.convex.poles`);
+   chosen (the H-infinity poles and a bandwidth search over families give the
+   starts; the best ``pole_starts`` of them are refined by the trust-region pole
+   search of :mod:`qconvex.convex.pole_search`, or by the convex-concave updates of
+   :mod:`qconvex.convex.poles`, and the best verified result wins);
 2. the free numerator coefficients b_{q+1}..b_m are found by the gamma search of
    :mod:`qconvex.convex.gamma_search` on the cone program of
    :mod:`qconvex.convex.socp` (one second-order cone per grid frequency for the
@@ -35,12 +37,14 @@ from ..results import GammaBracket, RouteDetails, Status
 from ..structure import Structure
 from ..convex.certificate import FixedPoleResult, FixedPoleSettings, design_fixed_poles
 from ..convex.frequency_data import FORMULATIONS
-from ..convex.hinf_poles import HinfPoles, hinf_poles
+from ..convex.hinf_poles import HinfPoles, drop_fastest, hinf_poles
 from ..convex.gamma_search import GammaSearchSettings
 from ..convex.parametrization import ScaledFilter
+from ..convex.pole_search import PoleSearchSettings, search_poles
 from ..convex.poles import (
     bandwidth_search,
     denominator_from_coefficients,
+    scale_search,
     denominator_from_poles,
     update_poles,
 )
@@ -48,17 +52,25 @@ from ..convex.socp import SolverSettings
 from .base import Route, RouteOutcome
 
 __all__ = ["SocpRoute", "SocpDetails", "PoleChoice", "choose_poles", "ConvexRouteOptions",
-           "HINF_POLES"]
+           "HINF_POLES", "POLE_SEARCHES"]
 
 #: The pole source "the poles of the H-infinity design reduced to order n".
 HINF_POLES = "hinf"
 #: Families whose bandwidth is searched when no poles are given.
 DEFAULT_FAMILIES = ("binomial", "butterworth")
-#: Pole updates made by default when no poles are given (0 when poles are given).
+#: The pole-search methods: trust-region steps (:mod:`qconvex.convex.pole_search`,
+#: the default) or convex-concave updates (:func:`qconvex.convex.poles.update_poles`).
+POLE_SEARCHES = ("trust-region", "convex-concave")
+#: Convex-concave updates made by default when no poles are given (0 when poles are
+#: given; the trust-region search is bounded by ``pole_steps`` instead).
 DEFAULT_POLE_UPDATES = 10
 #: Relative tolerance of gamma during the bandwidth scan (the winner is re-solved
 #: at the full tolerance).
 SCAN_TOLERANCE = 1e-2
+#: Scan range of the common scale of the reduced H-infinity poles (n < r): dropping
+#: the fastest poles needs the rest slower (measured best factors 0.24-1.0 on the
+#: built-in cases).
+REDUCED_SCALE_RANGE = (0.1, 1.5)
 
 
 @dataclass(frozen=True)
@@ -72,8 +84,8 @@ class SocpDetails(RouteDetails):
         gamma |W_C (1 - Q)| bounded separately); "lmi" for the grid-free route.
     pole_source : str
         "poles", "denominator", "family" (given bandwidth), "bandwidth search",
-        "hinf" (``poles="hinf"``) or "hinf start" (the default search chose the
-        H-infinity poles over the families).
+        "hinf" (``poles="hinf"``), "hinf start" (the default search's best start was
+        the H-infinity poles) or "hinf reduced" (their n slowest, scaled, for n < r).
     family : str or None
         The family of the starting poles.
     bandwidth : float or None
@@ -106,6 +118,14 @@ class SocpDetails(RouteDetails):
         route failed, see ``hinf_note``).
     hinf_note : str
         How the H-infinity poles were obtained (reduction, artefacts), or why not.
+    pole_search : str
+        The pole-search method ("trust-region", "convex-concave"), "" when the poles
+        stayed fixed.
+    start_sources : tuple of str
+        The starts refined by the pole search, best first (e.g. "hinf start",
+        "bandwidth search: binomial").
+    start_gammas : tuple of float
+        The verified gamma each of them reached (same order).
     """
 
     formulation: str
@@ -126,6 +146,9 @@ class SocpDetails(RouteDetails):
     note: str = ""
     hinf_start_gamma: float | None = None
     hinf_note: str = ""
+    pole_search: str = ""
+    start_sources: tuple[str, ...] = field(default=())
+    start_gammas: tuple[float, ...] = field(default=())
 
 
 @dataclass(frozen=True)
@@ -158,6 +181,10 @@ class PoleChoice:
         The certified H-infinity upper bound for relative degree k (an upper bound
         on the gamma of every filter of the structure), when the H-infinity poles
         were computed.
+    pole_search : str
+        See :attr:`SocpDetails.pole_search`.
+    start_sources, start_gammas : tuple
+        See :attr:`SocpDetails.start_sources`.
     """
 
     result: FixedPoleResult
@@ -174,6 +201,9 @@ class PoleChoice:
     hinf_start_gamma: float | None = None
     hinf_note: str = ""
     limit_upper: float | None = None
+    pole_search: str = ""
+    start_sources: tuple[str, ...] = field(default=())
+    start_gammas: tuple[float, ...] = field(default=())
 
     @property
     def fixed(self) -> bool:
@@ -200,7 +230,7 @@ class ConvexRouteOptions(Route):
     ----------
     poles : None, str or sequence of complex, optional
         None: search (the H-infinity poles if ``hinf_start``, and a bandwidth search
-        over ``families``; the better start gets the pole updates); a family name
+        over ``families``; the best ``pole_starts`` starts get the pole search); a family name
         ("binomial", "butterworth", "bessel") at ``bandwidth`` (searched if None);
         "hinf": the poles of the full-order H-infinity Q without its artefacts,
         reduced to order n (:mod:`qconvex.convex.hinf_poles`); or the n poles of Q
@@ -218,12 +248,23 @@ class ConvexRouteOptions(Route):
         skipped; when the H-infinity route fails, the families alone are used.
         Not used for the closed-loop rows of (20) (their constant part W_T T0 is
         outside the H-infinity synthesis of (29)).
+    pole_search : {"trust-region", "convex-concave"}, optional
+        How the poles are moved (see :data:`POLE_SEARCHES`).
     pole_updates : int, optional
-        Bound on the convex-concave pole updates (default: see Notes).
+        Bound on the accepted pole steps (trust region) or updates (convex-concave);
+        0 keeps the poles (default: see Notes).
+    pole_steps : int, optional
+        Bound on the trust-region steps per start, accepted or not.
+    pole_starts : int, optional
+        With ``poles=None``: how many of the starts (best verified gamma first) the
+        pole search refines.
+    pole_radius : float, optional
+        Initial trust radius of the trust-region steps (natural-log units of the
+        pole parameters, :mod:`qconvex.convex.pole_parameters`).
     trust_radius : float, optional
-        r in (0, 1) of the pole-update trust region |N / N_k - 1| <= r.
+        r in (0, 1) of the convex-concave trust region |N / N_k - 1| <= r.
     update_tolerance : float, optional
-        Relative gain below which the pole updates stop.
+        Relative gain below which the pole search stops.
     formulation : {"stacked", "separate"}, optional
         Cone form of (29) on the grid (SOCP and pole search).
     grid : sequence of float, optional
@@ -255,8 +296,13 @@ class ConvexRouteOptions(Route):
 
     Notes
     -----
-    Pole updates default to ``DEFAULT_POLE_UPDATES`` when ``poles`` is None and to 0
-    otherwise, so that given poles stay fixed unless updates are asked for.
+    With ``poles`` None the pole search runs by default (trust region: bounded by
+    ``pole_steps`` per start; convex-concave: ``DEFAULT_POLE_UPDATES`` updates);
+    given poles stay fixed unless ``pole_updates`` asks for steps.
+
+    The default search is deterministic (no randomness, no decision on the clock
+    unless ``time_limit`` is hit: then the best verified design so far is returned
+    with status TIME_LIMIT).
     """
 
     poles: object = None
@@ -264,7 +310,11 @@ class ConvexRouteOptions(Route):
     bandwidth: float | None = None
     families: tuple[str, ...] = DEFAULT_FAMILIES
     hinf_start: bool = True
+    pole_search: str = "trust-region"
     pole_updates: int | None = None
+    pole_steps: int = 60
+    pole_starts: int = 3
+    pole_radius: float = 0.5
     trust_radius: float = 0.9
     update_tolerance: float = 1e-3
     formulation: str = "stacked"
@@ -307,6 +357,11 @@ class ConvexRouteOptions(Route):
             raise ValueError(f"bandwidth must be finite and > 0 rad/s, got {self.bandwidth!r}")
         if self.pole_updates is not None and self.pole_updates < 0:
             raise ValueError(f"pole_updates must be >= 0, got {self.pole_updates!r}")
+        if self.pole_search not in POLE_SEARCHES:
+            raise ValueError(f"pole_search must be one of {POLE_SEARCHES}, got {self.pole_search!r}")
+        if self.pole_starts < 1:
+            raise ValueError(f"pole_starts must be >= 1, got {self.pole_starts!r}")
+        self.pole_search_settings()
         if not 0 < self.trust_radius < 1:
             raise ValueError(f"trust_radius must be in (0, 1), got {self.trust_radius!r}")
         if self.formulation not in FORMULATIONS:
@@ -339,11 +394,23 @@ class ConvexRouteOptions(Route):
                                   time_limit=self.solver_time_limit),
         )
 
-    def number_of_updates(self) -> int:
-        """Pole updates to make (see Notes of the class)."""
+    def pole_search_settings(self) -> PoleSearchSettings:
+        """The settings of the trust-region pole search for these options."""
+        return PoleSearchSettings(
+            max_steps=self.pole_steps, max_accepted=self.pole_updates,
+            initial_radius=self.pole_radius, max_radius=max(self.pole_radius, 2.0),
+            min_radius=min(self.pole_radius, 1e-3), tolerance=self.update_tolerance)
+
+    def number_of_updates(self) -> int | None:
+        """Bound on the pole steps (0: keep the poles; None: no bound beyond pole_steps).
+
+        See Notes of the class.
+        """
         if self.pole_updates is not None:
             return self.pole_updates
-        return DEFAULT_POLE_UPDATES if self.poles is None and self.denominator is None else 0
+        if self.poles is not None or self.denominator is not None:
+            return 0
+        return None if self.pole_search == "trust-region" else DEFAULT_POLE_UPDATES
 
 
 def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
@@ -405,49 +472,129 @@ def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure
         result = design_fixed_poles(problem, start, settings, deadline)
         solves += result.n_solves
     else:
-        candidate = None
-        # the H-infinity synthesis solves rows W_A (1 - Q), W_B Q without a constant
-        # part: for the closed-loop rows of (20) (c = W_T T0) neither its poles nor its
-        # bound belong to the problem, so the families start alone
-        if options.poles is None and options.hinf_start and problem.robustness_offset is None:
-            candidate, hinf_gamma, hinf_note, limit_upper = _hinf_candidate(
-                problem, structure, settings, deadline)
-            if candidate is not None:
-                solves += candidate.n_solves
-        if candidate is not None and limit_upper is not None \
-                and candidate.verified_gamma >= (1.0 - options.tolerance) * limit_upper:
-            result, source = candidate, "hinf start"
-            hinf_note += (f"; within tolerance={options.tolerance:g} of the certified bound "
-                          f"{limit_upper:.6g}: bandwidth search skipped")
-        else:
-            result, source, family, bandwidth, scan_b, scan_g, spent = _family_start(
-                options, problem, structure, deadline, candidate)
-            solves += spent
+        return _searched_poles(options, problem, structure, deadline, settings)
     _raise_without_filter(result, structure, problem)
-    path: tuple[float, ...] = (result.verified_gamma,)
-    updates = options.number_of_updates()
+    start = _Start(result, source, family, bandwidth, scan_b, scan_g)
+    return _refine([start], options, problem, deadline, settings, solves, hinf_gamma, hinf_note,
+                   limit_upper, options.number_of_updates())
+
+
+@dataclass(frozen=True)
+class _Start:
+    """A starting design of the pole search and where it came from."""
+
+    result: FixedPoleResult
+    source: str
+    family: str | None = None
+    bandwidth: float | None = None
+    scan_bandwidths: tuple[float, ...] = ()
+    scan_gammas: tuple[float, ...] = ()
+
+    @property
+    def label(self) -> str:
+        """The source with the family, e.g. "bandwidth search: binomial"."""
+        return self.source if self.family is None else f"{self.source}: {self.family}"
+
+
+def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
+                    deadline: Deadline, settings: FixedPoleSettings) -> PoleChoice:
+    """The default search: H-infinity and family starts, the best refined (module notes)."""
+    solves = 0
+    hinf_gamma: float | None = None
+    hinf_note, limit_upper = "", None
+    start_poles: HinfPoles | None = None
+    starts: list[_Start] = []
+    # the H-infinity synthesis solves rows W_A (1 - Q), W_B Q without a constant
+    # part: for the closed-loop rows of (20) (c = W_T T0) neither its poles nor its
+    # bound belong to the problem, so the families start alone
+    if options.poles is None and options.hinf_start and problem.robustness_offset is None:
+        candidate, hinf_gamma, hinf_note, limit_upper, start_poles = _hinf_candidate(
+            problem, structure, settings, deadline)
+        if candidate is not None:
+            solves += candidate.n_solves
+            starts.append(_Start(candidate, "hinf start"))
+            if limit_upper is not None \
+                    and candidate.verified_gamma >= (1.0 - options.tolerance) * limit_upper:
+                hinf_note += (f"; within tolerance={options.tolerance:g} of the certified bound "
+                              f"{limit_upper:.6g}: bandwidth search skipped")
+                return _refine(starts, options, problem, deadline, settings, solves, hinf_gamma,
+                               hinf_note, limit_upper, options.number_of_updates())
+        if start_poles is not None and start_poles.slow_order > structure.order:
+            reduced, spent = _reduced_start(options, problem, structure, deadline, start_poles)
+            solves += spent
+            if reduced is not None:
+                starts.append(reduced)
+                hinf_note += (f"; reduced start (the {structure.order} slowest poles, scaled): "
+                              f"{reduced.result.verified_gamma:.6g}")
+    family_starts, spent = _family_starts(options, problem, structure, deadline)
+    solves += spent
+    starts += family_starts
+    if not starts:
+        families = (options.poles,) if isinstance(options.poles, str) else options.families
+        raise InfeasibleError(
+            f"no bandwidth of the families {families} gives a filter of {structure} with "
+            f"||{problem.ROW_LABELS[1]}||_inf < 1 on the grid; give poles explicitly or "
+            f"relax {problem.WEIGHT_LABELS[1]}",
+            bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
+        )
+    # best verified gamma first; the sort is stable, so ties keep the order above
+    starts.sort(key=lambda start: -start.result.verified_gamma)
+    return _refine(starts[:options.pole_starts], options, problem, deadline, settings, solves,
+                   hinf_gamma, hinf_note, limit_upper, options.number_of_updates())
+
+
+def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
+            deadline: Deadline, settings: FixedPoleSettings, solves: int,
+            hinf_gamma: float | None, hinf_note: str, limit_upper: float | None,
+            updates: int | None) -> PoleChoice:
+    """Run the pole search from each start (best first) and keep the best verified design."""
+    winner, path, n_updates = starts[0], (starts[0].result.verified_gamma,), 0
+    result = winner.result
     status, message = result.status, result.message
-    n_updates = 0
-    if updates and limit_upper is not None \
+    method = options.pole_search if updates != 0 else ""
+    reached: list[tuple[str, float]] = []
+    if updates != 0 and limit_upper is not None \
             and result.verified_gamma >= (1.0 - options.update_tolerance) * limit_upper:
-        updates = 0
-        message = (f"pole updates skipped: within update_tolerance={options.update_tolerance:g} "
+        method = ""
+        message = (f"pole search skipped: within update_tolerance={options.update_tolerance:g} "
                    f"of the certified H-infinity bound {limit_upper:.6g}")
-    if updates and not deadline.expired():
-        record = update_poles(problem, result, settings, deadline, updates,
-                              options.trust_radius, options.update_tolerance)
-        solves += record.n_solves
-        result, path, n_updates = record.result, record.gamma_path, record.n_updates
-        if record.status is Status.TIME_LIMIT:
-            status, message = Status.TIME_LIMIT, "pole updates: " + record.message
-        elif result.status is not Status.CONVERGED:
-            status, message = result.status, result.message
+    for start in starts if method else ():
+        if deadline.expired():
+            status, message = Status.TIME_LIMIT, (
+                f"time limit of {deadline.time_limit} s reached before every start was refined")
+            break
+        if method == "trust-region":
+            record = search_poles(problem, start.result, settings, deadline,
+                                  options.pole_search_settings())
+            found, found_path, found_updates = record.result, record.gamma_path, record.n_accepted
         else:
-            status, message = Status.CONVERGED, "pole updates: " + record.message
-    return PoleChoice(result=result, source=source, family=family, bandwidth=bandwidth,
-                      gamma_path=path, n_updates=n_updates, n_solves=solves,
-                      scan_bandwidths=scan_b, scan_gammas=scan_g, status=status, message=message,
-                      hinf_start_gamma=hinf_gamma, hinf_note=hinf_note, limit_upper=limit_upper)
+            bound = DEFAULT_POLE_UPDATES if updates is None else updates
+            record = update_poles(problem, start.result, settings, deadline, bound,
+                                  options.trust_radius, options.update_tolerance)
+            found, found_path, found_updates = record.result, record.gamma_path, record.n_updates
+        solves += record.n_solves
+        reached.append((start.label, found.verified_gamma))
+        if reached[-1][1] > result.verified_gamma or start is winner:
+            winner, result, path, n_updates = start, found, found_path, found_updates
+            if record.status is Status.TIME_LIMIT:
+                status, message = Status.TIME_LIMIT, f"{method} pole search: {record.message}"
+            elif found.status not in (Status.CONVERGED, Status.ITERATION_LIMIT):
+                status, message = found.status, found.message
+            else:
+                status, message = Status.CONVERGED, f"{method} pole search: {record.message}"
+        if limit_upper is not None \
+                and result.verified_gamma >= (1.0 - options.update_tolerance) * limit_upper:
+            message += (f"; within update_tolerance={options.update_tolerance:g} of the "
+                        f"certified H-infinity bound {limit_upper:.6g}: remaining starts skipped")
+            break
+    reached.sort(key=lambda item: -item[1])
+    return PoleChoice(result=result, source=winner.source, family=winner.family,
+                      bandwidth=winner.bandwidth, gamma_path=path, n_updates=n_updates,
+                      n_solves=solves, scan_bandwidths=winner.scan_bandwidths,
+                      scan_gammas=winner.scan_gammas, status=status, message=message,
+                      hinf_start_gamma=hinf_gamma, hinf_note=hinf_note, limit_upper=limit_upper,
+                      pole_search=method, start_sources=tuple(label for label, _ in reached),
+                      start_gammas=tuple(gamma for _, gamma in reached))
 
 
 def _describe(start: HinfPoles) -> str:
@@ -460,60 +607,75 @@ def _describe(start: HinfPoles) -> str:
 
 def _hinf_candidate(problem: InnerLoopProblem, structure: Structure, settings: FixedPoleSettings,
                     deadline: Deadline) -> tuple[FixedPoleResult | None, float | None, str,
-                                                 float | None]:
+                                                 float | None, HinfPoles | None]:
     """The certified design at the H-infinity poles, or None (never raises a QconvexError).
 
-    Returns (result or None, its verified gamma or None, note, certified H-infinity bound).
+    Returns (result or None, its verified gamma or None, note, certified H-infinity
+    bound, the H-infinity poles or None).
     """
     try:
         start_poles = hinf_poles(problem, structure, deadline)
     except QconvexError as error:
-        return None, None, f"H-infinity poles unavailable ({type(error).__name__}: {error})", None
+        return (None, None, f"H-infinity poles unavailable ({type(error).__name__}: {error})",
+                None, None)
     note = _describe(start_poles)
     start = ScaledFilter.from_denominator(denominator_from_poles(start_poles.poles, structure),
                                           structure)
     result = design_fixed_poles(problem, start, settings, deadline)
     if result.coefficients is None or not result.verified_gamma > 0.0:
-        return None, 0.0, note + "; no verified filter at these poles", start_poles.upper
-    return result, result.verified_gamma, note, start_poles.upper
+        return None, 0.0, note + "; no verified filter at these poles", start_poles.upper, \
+            start_poles
+    return result, result.verified_gamma, note, start_poles.upper, start_poles
 
 
-def _family_start(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
-                  deadline: Deadline, candidate: FixedPoleResult | None) -> tuple:
-    """Bandwidth search over the families; the better of its winner and ``candidate``.
+def _reduced_start(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
+                   deadline: Deadline, start_poles: HinfPoles) -> tuple[_Start | None, int]:
+    """For n < r: the slowest n H-infinity poles, scaled for the best gamma.
 
-    Returns (result, source, family, bandwidth, scan bandwidths, scan gammas, solves);
-    the solves exclude those of ``candidate``.
+    See :func:`qconvex.convex.hinf_poles.drop_fastest`.  Returns (the start or None,
+    cone solves spent).
+    """
+    shape = drop_fastest(start_poles.slow_poles, structure.order)
+    loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    search = scale_search(problem, structure, shape, loose, deadline, options.scan_points,
+                          REDUCED_SCALE_RANGE, SCAN_TOLERANCE)
+    solves = search.n_solves
+    if search.result is None:
+        return None, solves
+    result = design_fixed_poles(problem, search.result.filter, options.fixed_pole_settings(),
+                                deadline, active=search.result.active_grid)
+    solves += result.n_solves
+    if result.coefficients is None or not result.verified_gamma > 0.0:
+        return None, solves
+    return _Start(result, "hinf reduced", None, search.bandwidth, search.bandwidths,
+                  search.gammas), solves
+
+
+def _family_starts(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
+                   deadline: Deadline) -> tuple[list[_Start], int]:
+    """Bandwidth search over the families: each family's best design, at full tolerance.
+
+    Returns (the starts of the families that admit a filter, cone solves spent).
     """
     families = (options.poles,) if isinstance(options.poles, str) else options.families
     loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
-    best = None
+    starts = []
     solves = 0
     for name in families:
         search = bandwidth_search(problem, structure, name, loose, deadline,
                                   options.scan_points, options.scan_decades, SCAN_TOLERANCE)
         solves += search.n_solves
-        if search.result is not None and (best is None or
-                                          search.result.verified_gamma > best.result.verified_gamma):
-            best = search
-    if best is None:
-        if candidate is not None:
-            return candidate, "hinf start", None, None, (), (), solves
-        raise InfeasibleError(
-            f"no bandwidth of the families {families} gives a filter of {structure} with "
-            f"||{problem.ROW_LABELS[1]}||_inf < 1 on the grid; give poles explicitly or "
-            f"relax {problem.WEIGHT_LABELS[1]}",
-            bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
-        )
-    start = ScaledFilter.from_denominator(
-        family_denominator(best.family, structure.order, best.bandwidth), structure)
-    result = design_fixed_poles(problem, start, options.fixed_pole_settings(), deadline,
-                                active=best.result.active_grid)
-    scan = (best.bandwidths, best.gammas)
-    solves += result.n_solves
-    if candidate is not None and candidate.verified_gamma > result.verified_gamma:
-        return candidate, "hinf start", best.family, best.bandwidth, *scan, solves
-    return result, "bandwidth search", best.family, best.bandwidth, *scan, solves
+        if search.result is None:
+            continue
+        start = ScaledFilter.from_denominator(
+            family_denominator(search.family, structure.order, search.bandwidth), structure)
+        result = design_fixed_poles(problem, start, options.fixed_pole_settings(), deadline,
+                                    active=search.result.active_grid)
+        solves += result.n_solves
+        if result.coefficients is not None and result.verified_gamma > 0.0:
+            starts.append(_Start(result, "bandwidth search", search.family, search.bandwidth,
+                                 search.bandwidths, search.gammas))
+    return starts, solves
 
 
 def _raise_without_filter(result: FixedPoleResult, structure: Structure,
@@ -580,7 +742,8 @@ class SocpRoute(ConvexRouteOptions):
             certified=result.certified, upper_bound=result.upper, gamma_path=choice.gamma_path,
             n_pole_updates=choice.n_updates, scan_bandwidths=choice.scan_bandwidths,
             scan_gammas=choice.scan_gammas, note=note, hinf_start_gamma=choice.hinf_start_gamma,
-            hinf_note=choice.hinf_note,
+            hinf_note=choice.hinf_note, pole_search=choice.pole_search,
+            start_sources=choice.start_sources, start_gammas=choice.start_gammas,
         )
         return RouteOutcome(
             filter=result.coefficients, claimed_gamma=result.gridded_gamma,
