@@ -148,7 +148,8 @@ class PoleSearch:
     gamma_path : tuple of float
         Verified gamma of the start and at the end of each phase that raised it.
     n_steps, n_accepted : int
-        Trust-region steps tried and accepted.
+        Trust-region steps tried, and accepted on the way to ``result`` (those of a
+        phase whose end point failed its verification do not count).
     n_phases : int
         Phases run (alternating parametrisations).
     n_solves : int
@@ -348,7 +349,7 @@ def search_poles(problem: StackedProblem, start: FixedPoleResult, settings: Fixe
     structure = start.filter.structure
     path = [start.verified_gamma]
     state = _Search(problem, structure, settings, search, deadline, start.active_grid)
-    steps = accepted = phases = 0
+    steps = accepted = kept = phases = 0
     status, message = Status.ITERATION_LIMIT, f"max_steps={search.max_steps} reached"
     point = None
     if start.coefficients is not None and search.max_steps and search.max_accepted != 0:
@@ -382,15 +383,15 @@ def search_poles(problem: StackedProblem, start: FixedPoleResult, settings: Fixe
         point = _Point(verified.parameters, verified.filter, verified.gamma, state.omega,
                        verified.verified)
         path.append(point.verified)
-        best = point
+        best, kept = point, accepted
         if status is not Status.CONVERGED or point.verified < anchor.verified * (1.0 + search.tolerance):
             break
     if best is None:
-        return PoleSearch(start, tuple(path), steps, accepted, phases, state.solves, status,
+        return PoleSearch(start, tuple(path), steps, 0, phases, state.solves, status,
                           message or "no step raised the verified gamma")
     result = _as_result(best, state, certified=not problem.is_frequency_data, status=status,
                         message=message)
-    return PoleSearch(result=result, gamma_path=tuple(path), n_steps=steps, n_accepted=accepted,
+    return PoleSearch(result=result, gamma_path=tuple(path), n_steps=steps, n_accepted=kept,
                       n_phases=phases, n_solves=state.solves, status=status, message=message)
 
 

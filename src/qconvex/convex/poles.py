@@ -164,6 +164,7 @@ def bandwidth_search(
     scan_points: int,
     scan_decades: float,
     tolerance: float,
+    refine: bool = True,
 ) -> BandwidthSearch:
     """Scan and refine the bandwidth of a family's poles for the largest verified gamma.
 
@@ -184,6 +185,9 @@ def bandwidth_search(
         Widening of the scan band.
     tolerance : float
         Relative bandwidth tolerance of the Brent refinement.
+    refine : bool, optional
+        Refine the best scan point (False: the scan alone, for a start that a pole
+        search will move anyway).
 
     Returns
     -------
@@ -197,7 +201,7 @@ def bandwidth_search(
     low, high = corners[0] * 10.0 ** (-scan_decades), corners[-1] * 10.0**scan_decades
     return _scan(problem, structure, family,
                  lambda bandwidth: family_denominator(family, structure.order, bandwidth),
-                 low, high, settings, deadline, scan_points, tolerance)
+                 low, high, settings, deadline, scan_points, tolerance, refine)
 
 
 def scale_search(
@@ -209,6 +213,7 @@ def scale_search(
     scan_points: int,
     scale_range: tuple[float, float],
     tolerance: float,
+    refine: bool = True,
 ) -> BandwidthSearch:
     """The best common scaling of a pole set, as :func:`bandwidth_search` for a family.
 
@@ -228,6 +233,8 @@ def scale_search(
         Smallest and largest factor applied to the poles.
     tolerance : float
         Relative tolerance of the Brent refinement.
+    refine : bool, optional
+        Refine the best scan point.
 
     Returns
     -------
@@ -240,13 +247,13 @@ def scale_search(
     return _scan(problem, structure, "poles",
                  lambda bandwidth: denominator_from_poles(shape * (bandwidth / centre), structure),
                  centre * scale_range[0], centre * scale_range[1], settings, deadline,
-                 scan_points, tolerance)
+                 scan_points, tolerance, refine)
 
 
 def _scan(problem: StackedProblem, structure: Structure, family: str,
           denominator_at: Callable[[float], NDArray], low: float, high: float,
           settings: FixedPoleSettings, deadline: Deadline, scan_points: int,
-          tolerance: float) -> BandwidthSearch:
+          tolerance: float, refine: bool) -> BandwidthSearch:
     """Log scan of a bandwidth over [low, high] and a bounded Brent refinement."""
     tried: dict[float, tuple[float, FixedPoleResult | None]] = {}
     count = [0]
@@ -265,7 +272,7 @@ def _scan(problem: StackedProblem, structure: Structure, family: str,
     values = np.array([gamma_at(x) for x in grid])
     best = int(np.argmax(values))
     status = Status.CONVERGED
-    if values[best] > 0.0 and not deadline.expired():
+    if refine and values[best] > 0.0 and not deadline.expired():
         left = grid[max(best - 1, 0)]
         right = grid[min(best + 1, grid.size - 1)]
         scipy.optimize.minimize_scalar(

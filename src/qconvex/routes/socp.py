@@ -489,6 +489,7 @@ class _Start:
     bandwidth: float | None = None
     scan_bandwidths: tuple[float, ...] = ()
     scan_gammas: tuple[float, ...] = ()
+    loose: bool = False
 
     @property
     def label(self) -> str:
@@ -504,6 +505,8 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     hinf_note, limit_upper = "", None
     start_poles: HinfPoles | None = None
     starts: list[_Start] = []
+    # with a pole search to follow, the starts need only the scan's accuracy
+    searching = options.number_of_updates() != 0
     # the H-infinity synthesis solves rows W_A (1 - Q), W_B Q without a constant
     # part: for the closed-loop rows of (20) (c = W_T T0) neither its poles nor its
     # bound belong to the problem, so the families start alone
@@ -520,13 +523,15 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
                 return _refine(starts, options, problem, deadline, settings, solves, hinf_gamma,
                                hinf_note, limit_upper, options.number_of_updates())
         if start_poles is not None and start_poles.slow_order > structure.order:
-            reduced, spent = _reduced_start(options, problem, structure, deadline, start_poles)
+            reduced, spent = _reduced_start(options, problem, structure, deadline, start_poles,
+                                            refine=not searching)
             solves += spent
             if reduced is not None:
                 starts.append(reduced)
                 hinf_note += (f"; reduced start (the {structure.order} slowest poles, scaled): "
                               f"{reduced.result.verified_gamma:.6g}")
-    family_starts, spent = _family_starts(options, problem, structure, deadline)
+    family_starts, spent = _family_starts(options, problem, structure, deadline,
+                                          refine=not searching)
     solves += spent
     starts += family_starts
     if not starts:
@@ -587,6 +592,16 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
             message += (f"; within update_tolerance={options.update_tolerance:g} of the "
                         f"certified H-infinity bound {limit_upper:.6g}: remaining starts skipped")
             break
+    if result is winner.result and winner.loose and not deadline.expired():
+        # the start came from a scan at SCAN_TOLERANCE: solve its poles to full accuracy
+        final = design_fixed_poles(problem, result.filter, settings, deadline,
+                                   active=result.active_grid)
+        solves += final.n_solves
+        if final.coefficients is not None and final.verified_gamma >= result.verified_gamma:
+            # no pole step was accepted from this start, so its path is the start alone
+            result, path = final, (final.verified_gamma,)
+            if not method:
+                status, message = final.status, final.message
     reached.sort(key=lambda item: -item[1])
     return PoleChoice(result=result, source=winner.source, family=winner.family,
                       bandwidth=winner.bandwidth, gamma_path=path, n_updates=n_updates,
@@ -629,8 +644,9 @@ def _hinf_candidate(problem: InnerLoopProblem, structure: Structure, settings: F
 
 
 def _reduced_start(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
-                   deadline: Deadline, start_poles: HinfPoles) -> tuple[_Start | None, int]:
-    """For n < r: the slowest n H-infinity poles, scaled for the best gamma.
+                   deadline: Deadline, start_poles: HinfPoles,
+                   refine: bool) -> tuple[_Start | None, int]:
+    """For n < r: the slowest n H-infinity poles, scaled for the best gamma (scan accuracy).
 
     See :func:`qconvex.convex.hinf_poles.drop_fastest`.  Returns (the start or None,
     cone solves spent).
@@ -638,24 +654,19 @@ def _reduced_start(options: ConvexRouteOptions, problem: StackedProblem, structu
     shape = drop_fastest(start_poles.slow_poles, structure.order)
     loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
     search = scale_search(problem, structure, shape, loose, deadline, options.scan_points,
-                          REDUCED_SCALE_RANGE, SCAN_TOLERANCE)
-    solves = search.n_solves
-    if search.result is None:
-        return None, solves
-    result = design_fixed_poles(problem, search.result.filter, options.fixed_pole_settings(),
-                                deadline, active=search.result.active_grid)
-    solves += result.n_solves
-    if result.coefficients is None or not result.verified_gamma > 0.0:
-        return None, solves
-    return _Start(result, "hinf reduced", None, search.bandwidth, search.bandwidths,
-                  search.gammas), solves
+                          REDUCED_SCALE_RANGE, SCAN_TOLERANCE, refine=refine)
+    if search.result is None or search.result.coefficients is None:
+        return None, search.n_solves
+    return _Start(search.result, "hinf reduced", None, search.bandwidth, search.bandwidths,
+                  search.gammas, loose=True), search.n_solves
 
 
 def _family_starts(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
-                   deadline: Deadline) -> tuple[list[_Start], int]:
-    """Bandwidth search over the families: each family's best design, at full tolerance.
+                   deadline: Deadline, refine: bool) -> tuple[list[_Start], int]:
+    """Bandwidth search over the families: each family's best design (scan accuracy).
 
-    Returns (the starts of the families that admit a filter, cone solves spent).
+    ``refine``: Brent-refine each scan (when no pole search follows).  Returns (the
+    starts of the families that admit a filter, cone solves spent).
     """
     families = (options.poles,) if isinstance(options.poles, str) else options.families
     loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
@@ -663,18 +674,12 @@ def _family_starts(options: ConvexRouteOptions, problem: StackedProblem, structu
     solves = 0
     for name in families:
         search = bandwidth_search(problem, structure, name, loose, deadline,
-                                  options.scan_points, options.scan_decades, SCAN_TOLERANCE)
+                                  options.scan_points, options.scan_decades, SCAN_TOLERANCE,
+                                  refine=refine)
         solves += search.n_solves
-        if search.result is None:
-            continue
-        start = ScaledFilter.from_denominator(
-            family_denominator(search.family, structure.order, search.bandwidth), structure)
-        result = design_fixed_poles(problem, start, options.fixed_pole_settings(), deadline,
-                                    active=search.result.active_grid)
-        solves += result.n_solves
-        if result.coefficients is not None and result.verified_gamma > 0.0:
-            starts.append(_Start(result, "bandwidth search", search.family, search.bandwidth,
-                                 search.bandwidths, search.gammas))
+        if search.result is not None and search.result.coefficients is not None:
+            starts.append(_Start(search.result, "bandwidth search", search.family,
+                                 search.bandwidth, search.bandwidths, search.gammas, loose=True))
     return starts, solves
 
 
