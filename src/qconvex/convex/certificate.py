@@ -13,7 +13,11 @@ A filter that meets (29) on a grid can violate it between grid points.  The fixe
    user's grid): after each gamma search the best filter is checked on it with
    numpy, and the local minima of the admissible-gamma ratio that fall below the
    gridded gamma by more than the tolerance are added to the active grid;
-3. **continuous frequency**: the filter is then verified with the exact evaluator
+3. **fine windows** (numpy): around each local minimum of the ratio on the base
+   grid, 24 log-spaced points between its neighbours; minima there that fall below
+   the gridded gamma are added without calling the evaluator (skipped in the last
+   round, which must end with a verified filter);
+4. **continuous frequency**: the filter is then verified with the exact evaluator
    (:func:`qconvex.evaluate`, Hamiltonian method).  If the verified gamma is below
    the gridded one by more than ``certificate_tolerance``, the evaluator's binding
    frequency and the continuous minima found between base-grid points are added,
@@ -299,6 +303,13 @@ def design_fixed_poles(
         candidate = to_filter(best_y)
         coefficients = candidate.coefficients()
         gridded = lower
+        if new.size == 0 and certify and rounds < settings.max_refinements:
+            # finer windows around the base grid's minima first (numpy): a violation
+            # there is found without the exact evaluator (not in the last round, which
+            # must end with a verified filter)
+            centres = _local_minima(ratios, np.inf, settings.max_added)
+            window_w, window_r = _window_minima(problem, candidate, omega, centres, formulation)
+            new = window_w[window_r < threshold]
         if new.size == 0:
             if certify:
                 verified, binding, _ = continuous_gamma(problem, coefficients, formulation)
