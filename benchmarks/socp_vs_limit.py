@@ -5,12 +5,16 @@ For each built-in case (``--case NAME``, repeatable; default: every case of
 
 * ``family``: socp, family poles with bandwidth search (``pole_updates=0``,
   ``hinf_start=False``);
-* ``fam+upd``: socp, the family start with convex-concave pole updates
+* ``fam+ccp``: the best family start with convex-concave pole updates
+  (``hinf_start=False, pole_search="convex-concave", pole_starts=1``: the default of
+  the code before the trust-region search);
+* ``fam+tr``: the family starts with the trust-region pole search
   (``hinf_start=False``);
 * ``hinf``: socp with ``poles="hinf"``, the poles of the full-order H-infinity Q without
   its artefacts, reduced to order n (no updates);
-* ``hinf+upd``: the same start with the default number of pole updates;
-* ``default``: socp with the default search;
+* ``hinf+tr``: the same start with the trust-region pole search;
+* ``default``: socp with the default search (H-infinity, reduced H-infinity and
+  family starts, the best ``pole_starts`` refined by the trust-region search);
 * ``lmi``: lmi with the default pole choice;
 
 each as a fraction of the verified full-order H-infinity limit
@@ -30,14 +34,16 @@ import time
 import qconvex
 from qconvex import Structure, design, hinf_limit
 from qconvex.cases import CASE_NAMES, load_case
-from qconvex.routes.socp import DEFAULT_POLE_UPDATES
 
 TIME_LIMIT = 60.0
+#: Accepted trust-region steps allowed from given poles (the steps bound them anyway).
+GIVEN_POLE_STEPS = 60
 VARIANTS = (
     ("family", "socp", dict(pole_updates=0, hinf_start=False)),
-    ("fam+upd", "socp", dict(hinf_start=False)),
+    ("fam+ccp", "socp", dict(hinf_start=False, pole_search="convex-concave", pole_starts=1)),
+    ("fam+tr", "socp", dict(hinf_start=False)),
     ("hinf", "socp", dict(poles="hinf")),
-    ("hinf+upd", "socp", dict(poles="hinf", pole_updates=DEFAULT_POLE_UPDATES)),
+    ("hinf+tr", "socp", dict(poles="hinf", pole_updates=GIVEN_POLE_STEPS)),
     ("default", "socp", {}),
     ("lmi", "lmi", {}),
 )

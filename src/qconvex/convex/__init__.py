@@ -6,5 +6,9 @@
 * :mod:`.gamma_search`: the safeguarded root finder on t*(gamma);
 * :mod:`.certificate`: grid refinement against the continuous evaluator;
 * :mod:`.lmi`: the grid-free bounded-real (KYP) SDP;
-* :mod:`.poles`: pole families, bandwidth search and convex-concave pole updates.
+* :mod:`.poles`: pole families, bandwidth and scale searches, convex-concave pole updates;
+* :mod:`.hinf_poles`: the poles of the full-order H-infinity Q, without artefacts;
+* :mod:`.pole_parameters`: the pole search's variables (quadratic factors, log-coefficients);
+* :mod:`.pole_gradient`: rows linearised in the poles, dual gradient of gamma*;
+* :mod:`.pole_search`: the trust-region pole search (the default).
 """

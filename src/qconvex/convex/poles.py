@@ -8,11 +8,13 @@ reduced H-infinity poles 0.988-0.998).  This module provides
   user input (stable, conjugate-closed, a_0 normalised to 1);
 * :func:`bandwidth_search`: the best bandwidth of a named family (binomial,
   Butterworth, Bessel) for the fixed-pole SOCP, by a log-spaced scan and a bounded
-  Brent refinement of the verified gamma;
-* :func:`update_poles`: convex-concave pole updates that raise gamma.
+  Brent refinement of the verified gamma; :func:`scale_search`, the same for the
+  common scale of a given pole set;
+* :func:`update_poles`: convex-concave pole updates that raise gamma (the default
+  pole search is the trust-region search of :mod:`.pole_search`).
 
 The poles of the H-infinity design reduced to order n are in
-:mod:`.hinf_poles` (``poles="hinf"``, and the first start of the default search).
+:mod:`.hinf_poles` (``poles="hinf"``, and starts of the default search).
 
 Notes
 -----
@@ -133,9 +135,10 @@ class BandwidthSearch:
     Attributes
     ----------
     family : str
-        Denominator family.
+        Denominator family ("poles" for :func:`scale_search`).
     bandwidth : float
-        Best bandwidth (rad/s).
+        Best bandwidth (rad/s; for :func:`scale_search`, the geometric mean pole
+        magnitude of the best scaled set).
     result : FixedPoleResult
         The fixed-pole design at that bandwidth (scan accuracy).
     bandwidths, gammas : tuple of float
