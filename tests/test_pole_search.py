@@ -176,7 +176,7 @@ def test_default_search_reaches_095_of_the_limit_on_the_joint() -> None:
 
 
 def test_default_design_is_deterministic() -> None:
-    problem, structure = problem_for(0), Structure(4, 2, 0)
+    problem, structure = problem_for(0), Structure(3, 2, 0)
     first = design(problem, structure, method="socp")
     second = design(problem, structure, method="socp")
     assert first.details.n_pole_updates >= 1

@@ -5,10 +5,7 @@
 1. the denominator N is fixed (given poles, a given polynomial, a named family at
    a bandwidth, or ``poles="hinf"``: the poles of the full-order H-infinity Q
    without its artefacts, reduced to order n, :mod:`qconvex.convex.hinf_poles`) or
-   chosen (the H-infinity poles and a bandwidth search over families give the
-   starts; the best ``pole_starts`` of them are refined by the trust-region pole
-   search of :mod:`qconvex.convex.pole_search`, or by the convex-concave updates of
-   :mod:`qconvex.convex.poles`, and the best verified result wins);
+   chosen (see "Default pole search" below);
 2. the free numerator coefficients b_{q+1}..b_m are found by the gamma search of
    :mod:`qconvex.convex.gamma_search` on the cone program of
    :mod:`qconvex.convex.socp` (one second-order cone per grid frequency for the
@@ -19,6 +16,36 @@
    (:mod:`qconvex.convex.certificate`);
 4. the filter is assembled with :func:`qconvex.make_q_filter` (a_i = b_i bit for
    bit) and :func:`qconvex.design` verifies it.
+
+Default pole search (``poles=None``)
+------------------------------------
+Starts, each a verified fixed-pole design:
+
+* "hinf start": the poles of the full-order H-infinity Q without artefacts (its r
+  slow poles, plus poles moved above the band when n > r; balanced truncation when
+  n < r).  When it is within ``tolerance`` of the certified H-infinity bound the
+  search stops there (no filter of relative degree k can do better);
+* "hinf reduced" (n < r): the n slowest of the r poles, scaled together for the best
+  gamma (:func:`qconvex.convex.hinf_poles.drop_fastest`,
+  :func:`qconvex.convex.poles.scale_search`), and "hinf reduced + far" (n <= r): the
+  n - 1 slowest and one pole far above the band;
+* "bandwidth search": each family of ``families`` at its best scanned bandwidth.
+
+The ``pole_starts`` best starts (verified gamma, ties in the order above) are
+refined by the trust-region pole search (:mod:`qconvex.convex.pole_search`), and
+the best verified result wins; the refinement stops early once a result is within
+``update_tolerance`` of the certified H-infinity bound.  Every step is bounded
+(``pole_steps`` per start) and the whole design by ``time_limit`` (60 s by
+default; then the best verified design so far is returned with status
+TIME_LIMIT).  Without a time-out the search is deterministic: the same inputs give
+the same filter bit for bit.
+
+Measured (``benchmarks/socp_vs_limit.py``, every built-in case, q = 0, 1, 2,
+n = k + q + 1 .. k + q + 4): the default reaches the former default's gamma or
+more on 57 of the 60 structures (the others within 0.3 %), e.g. 0.973 instead of
+0.830 of the H-infinity limit on the two-inertia joint at (n, k, q) = (5, 2, 1);
+design times 0.1-14 s against 0.1-59 s.  Several starts are needed because the
+pole landscape has several local optima (``benchmarks/pole_landscape.py``).
 """
 
 from __future__ import annotations
@@ -85,7 +112,8 @@ class SocpDetails(RouteDetails):
     pole_source : str
         "poles", "denominator", "family" (given bandwidth), "bandwidth search",
         "hinf" (``poles="hinf"``), "hinf start" (the default search's best start was
-        the H-infinity poles) or "hinf reduced" (their n slowest, scaled, for n < r).
+        the H-infinity poles), "hinf reduced" (their n slowest, scaled, for n < r) or
+        "hinf reduced + far" (their n - 1 slowest and a pole far above the band).
     family : str or None
         The family of the starting poles.
     bandwidth : float or None
@@ -522,14 +550,15 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
                               f"{limit_upper:.6g}: bandwidth search skipped")
                 return _refine(starts, options, problem, deadline, settings, solves, hinf_gamma,
                                hinf_note, limit_upper, options.number_of_updates())
-        if start_poles is not None and start_poles.slow_order > structure.order:
+        for far in (False, True):
+            if start_poles is None or start_poles.slow_order < structure.order + (not far):
+                continue
             reduced, spent = _reduced_start(options, problem, structure, deadline, start_poles,
-                                            refine=not searching)
+                                            far, refine=not searching)
             solves += spent
             if reduced is not None:
                 starts.append(reduced)
-                hinf_note += (f"; reduced start (the {structure.order} slowest poles, scaled): "
-                              f"{reduced.result.verified_gamma:.6g}")
+                hinf_note += f"; {reduced.source} start: {reduced.result.verified_gamma:.6g}"
     family_starts, spent = _family_starts(options, problem, structure, deadline,
                                           refine=not searching)
     solves += spent
@@ -568,15 +597,24 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
             status, message = Status.TIME_LIMIT, (
                 f"time limit of {deadline.time_limit} s reached before every start was refined")
             break
-        if method == "trust-region":
-            record = search_poles(problem, start.result, settings, deadline,
-                                  options.pole_search_settings())
-            found, found_path, found_updates = record.result, record.gamma_path, record.n_accepted
-        else:
-            bound = DEFAULT_POLE_UPDATES if updates is None else updates
-            record = update_poles(problem, start.result, settings, deadline, bound,
-                                  options.trust_radius, options.update_tolerance)
-            found, found_path, found_updates = record.result, record.gamma_path, record.n_updates
+        try:
+            if method == "trust-region":
+                record = search_poles(problem, start.result, settings, deadline,
+                                      options.pole_search_settings())
+                found, found_path, found_updates = (record.result, record.gamma_path,
+                                                    record.n_accepted)
+            else:
+                bound = DEFAULT_POLE_UPDATES if updates is None else updates
+                record = update_poles(problem, start.result, settings, deadline, bound,
+                                      options.trust_radius, options.update_tolerance)
+                found, found_path, found_updates = (record.result, record.gamma_path,
+                                                    record.n_updates)
+        except (QconvexError, ArithmeticError, np.linalg.LinAlgError) as error:
+            # a numerical failure inside one search costs that start only: the default
+            # must return a verified filter whenever a start has one
+            reached.append((start.label, start.result.verified_gamma))
+            message += f"; {start.label}: pole search failed ({type(error).__name__}: {error})"
+            continue
         solves += record.n_solves
         reached.append((start.label, found.verified_gamma))
         if reached[-1][1] > result.verified_gamma or start is winner:
@@ -644,20 +682,32 @@ def _hinf_candidate(problem: InnerLoopProblem, structure: Structure, settings: F
 
 
 def _reduced_start(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
-                   deadline: Deadline, start_poles: HinfPoles,
+                   deadline: Deadline, start_poles: HinfPoles, far: bool,
                    refine: bool) -> tuple[_Start | None, int]:
-    """For n < r: the slowest n H-infinity poles, scaled for the best gamma (scan accuracy).
+    """The slowest H-infinity poles, scaled together for the best gamma (scan accuracy).
 
+    ``far`` False (needs n < r): the n slowest poles ("hinf reduced").  ``far`` True
+    (needs n <= r): the n - 1 slowest and one real pole at the artefact threshold,
+    far above the band ("hinf reduced + far"): in-band the filter then rolls off like
+    relative degree k - 1, which weights with a proper W_TD allow (measured: the best
+    optimum found on hdd_nss_v1 at (5, 2, 1), 0.950 of the limit against 0.851).
     See :func:`qconvex.convex.hinf_poles.drop_fastest`.  Returns (the start or None,
     cone solves spent).
     """
-    shape = drop_fastest(start_poles.slow_poles, structure.order)
+    n = structure.order
+    if far:
+        shape = np.concatenate([drop_fastest(start_poles.slow_poles, n - 1),
+                                [-start_poles.threshold]]) if n > 1 else \
+            np.array([-start_poles.threshold], dtype=complex)
+    else:
+        shape = drop_fastest(start_poles.slow_poles, n)
     loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
     search = scale_search(problem, structure, shape, loose, deadline, options.scan_points,
                           REDUCED_SCALE_RANGE, SCAN_TOLERANCE, refine=refine)
     if search.result is None or search.result.coefficients is None:
         return None, search.n_solves
-    return _Start(search.result, "hinf reduced", None, search.bandwidth, search.bandwidths,
+    source = "hinf reduced + far" if far else "hinf reduced"
+    return _Start(search.result, source, None, search.bandwidth, search.bandwidths,
                   search.gammas, loose=True), search.n_solves
 
 
