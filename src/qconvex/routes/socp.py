@@ -565,6 +565,13 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     starts += family_starts
     if not starts:
         families = (options.poles,) if isinstance(options.poles, str) else options.families
+        if deadline.expired():
+            raise TimeLimitError(
+                f"the time limit of {deadline.time_limit} s was reached during the bandwidth "
+                f"search of the families {families} before a verified filter of {structure}; "
+                "raise time_limit",
+                bracket=GammaBracket(0.0, None), status=Status.TIME_LIMIT,
+            )
         raise InfeasibleError(
             f"no bandwidth of the families {families} gives a filter of {structure} with "
             f"||{problem.ROW_LABELS[1]}||_inf < 1 on the grid; give poles explicitly or "
@@ -595,7 +602,8 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
     for start in starts if method else ():
         if deadline.expired():
             status, message = Status.TIME_LIMIT, (
-                f"time limit of {deadline.time_limit} s reached before every start was refined")
+                f"time limit of {deadline.time_limit} s reached before every start was refined; "
+                f"the verified design of the best start so far ({winner.label}) is returned")
             break
         try:
             if method == "trust-region":
@@ -640,6 +648,10 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
             result, path = final, (final.verified_gamma,)
             if not method:
                 status, message = final.status, final.message
+    if status is Status.CONVERGED and deadline.expired():
+        # a search step (bandwidth scan, pole search) was cut short or skipped
+        status, message = Status.TIME_LIMIT, (f"time limit of {deadline.time_limit} s reached"
+                                              + (f"; {message}" if message else ""))
     reached.sort(key=lambda item: -item[1])
     return PoleChoice(result=result, source=winner.source, family=winner.family,
                       bandwidth=winner.bandwidth, gamma_path=path, n_updates=n_updates,
