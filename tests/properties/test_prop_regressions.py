@@ -135,9 +135,9 @@ def test_socp_reports_time_limit_when_the_bandwidth_scan_was_cut_short(monkeypat
 
     original = socp_route.bandwidth_search
 
-    def expire_then_scan(problem, structure, family, settings, deadline, *args):
+    def expire_then_scan(problem, structure, family, settings, deadline, *args, **kwargs):
         deadline.time_limit = 1e-9
-        return original(problem, structure, family, settings, deadline, *args)
+        return original(problem, structure, family, settings, deadline, *args, **kwargs)
 
     monkeypatch.setattr(socp_route, "bandwidth_search", expire_then_scan)
     result = design(JOINT_LIKE, Structure(5, 2, 1), method="socp", time_limit=60.0)
@@ -155,8 +155,8 @@ def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(
     original = socp_route.bandwidth_search
     scans = []
 
-    def scan_then_expire(problem, structure, family, settings, deadline, *args):
-        search = original(problem, structure, family, settings, deadline, *args)
+    def scan_then_expire(problem, structure, family, settings, deadline, *args, **kwargs):
+        search = original(problem, structure, family, settings, deadline, *args, **kwargs)
         scans.append(search)
         if len(scans) == 2:
             deadline.time_limit = 1e-9   # the limit passes right after the last scan
@@ -167,7 +167,7 @@ def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(
     assert result.statistics.status is Status.TIME_LIMIT
     best_scan = max(max(search.gammas) for search in scans)
     assert result.gamma == pytest.approx(best_scan, rel=1e-9)
-    assert "bandwidth scan" in result.statistics.message
+    assert "bandwidth search" in result.statistics.message
 
 
 def test_pole_updates_cut_by_the_deadline_report_time_limit(monkeypatch):

@@ -8,11 +8,13 @@ reduced H-infinity poles 0.988-0.998).  This module provides
   user input (stable, conjugate-closed, a_0 normalised to 1);
 * :func:`bandwidth_search`: the best bandwidth of a named family (binomial,
   Butterworth, Bessel) for the fixed-pole SOCP, by a log-spaced scan and a bounded
-  Brent refinement of the verified gamma;
-* :func:`update_poles`: convex-concave pole updates that raise gamma.
+  Brent refinement of the verified gamma; :func:`scale_search`, the same for the
+  common scale of a given pole set;
+* :func:`update_poles`: convex-concave pole updates that raise gamma (the default
+  pole search is the trust-region search of :mod:`.pole_search`).
 
 The poles of the H-infinity design reduced to order n are in
-:mod:`.hinf_poles` (``poles="hinf"``, and the first start of the default search).
+:mod:`.hinf_poles` (``poles="hinf"``, and starts of the default search).
 
 Notes
 -----
@@ -42,6 +44,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 import scipy.optimize
@@ -67,6 +70,7 @@ __all__ = [
     "denominator_from_coefficients",
     "BandwidthSearch",
     "bandwidth_search",
+    "scale_search",
     "PoleUpdates",
     "update_poles",
 ]
@@ -131,9 +135,10 @@ class BandwidthSearch:
     Attributes
     ----------
     family : str
-        Denominator family.
+        Denominator family ("poles" for :func:`scale_search`).
     bandwidth : float
-        Best bandwidth (rad/s).
+        Best bandwidth (rad/s; for :func:`scale_search`, the geometric mean pole
+        magnitude of the best scaled set).
     result : FixedPoleResult
         The fixed-pole design at that bandwidth (scan accuracy).
     bandwidths, gammas : tuple of float
@@ -162,6 +167,7 @@ def bandwidth_search(
     scan_points: int,
     scan_decades: float,
     tolerance: float,
+    refine: bool = True,
 ) -> BandwidthSearch:
     """Scan and refine the bandwidth of a family's poles for the largest verified gamma.
 
@@ -182,6 +188,9 @@ def bandwidth_search(
         Widening of the scan band.
     tolerance : float
         Relative bandwidth tolerance of the Brent refinement.
+    refine : bool, optional
+        Refine the best scan point (False: the scan alone, for a start that a pole
+        search will move anyway).
 
     Returns
     -------
@@ -193,6 +202,62 @@ def bandwidth_search(
     if corners.size == 0:
         corners = np.array([1.0])
     low, high = corners[0] * 10.0 ** (-scan_decades), corners[-1] * 10.0**scan_decades
+    return _scan(problem, structure, family,
+                 lambda bandwidth: family_denominator(family, structure.order, bandwidth),
+                 low, high, settings, deadline, scan_points, tolerance, refine)
+
+
+def scale_search(
+    problem: StackedProblem,
+    structure: Structure,
+    poles: ArrayLike,
+    settings: FixedPoleSettings,
+    deadline: Deadline,
+    scan_points: int,
+    scale_range: tuple[float, float],
+    tolerance: float,
+    refine: bool = True,
+) -> BandwidthSearch:
+    """The best common scaling of a pole set, as :func:`bandwidth_search` for a family.
+
+    Parameters
+    ----------
+    problem, structure
+        The design problem.
+    poles : array_like
+        n stable, conjugate-closed poles (rad/s): the shape.
+    settings : FixedPoleSettings
+        Settings of each fixed-pole design (use a loose tolerance for speed).
+    deadline : Deadline
+        Wall-clock budget.
+    scan_points : int
+        Log-spaced scan points of the scale.
+    scale_range : (float, float)
+        Smallest and largest factor applied to the poles.
+    tolerance : float
+        Relative tolerance of the Brent refinement.
+    refine : bool, optional
+        Refine the best scan point.
+
+    Returns
+    -------
+    BandwidthSearch
+        ``family`` is "poles" and ``bandwidth`` the geometric mean magnitude of the
+        best scaled poles (rad/s).
+    """
+    shape = np.asarray(poles, dtype=complex)
+    centre = float(np.exp(np.mean(np.log(np.abs(shape)))))
+    return _scan(problem, structure, "poles",
+                 lambda bandwidth: denominator_from_poles(shape * (bandwidth / centre), structure),
+                 centre * scale_range[0], centre * scale_range[1], settings, deadline,
+                 scan_points, tolerance, refine)
+
+
+def _scan(problem: StackedProblem, structure: Structure, family: str,
+          denominator_at: Callable[[float], NDArray], low: float, high: float,
+          settings: FixedPoleSettings, deadline: Deadline, scan_points: int,
+          tolerance: float, refine: bool) -> BandwidthSearch:
+    """Log scan of a bandwidth over [low, high] and a bounded Brent refinement."""
     tried: dict[float, tuple[float, FixedPoleResult | None]] = {}
     count = [0]
 
@@ -200,8 +265,7 @@ def bandwidth_search(
         if deadline.expired():
             return 0.0
         bandwidth = float(math.exp(log_bandwidth))
-        start = ScaledFilter.from_denominator(
-            family_denominator(family, structure.order, bandwidth), structure)
+        start = ScaledFilter.from_denominator(denominator_at(bandwidth), structure)
         result = design_fixed_poles(problem, start, settings, deadline)
         count[0] += result.n_solves
         tried[bandwidth] = (result.verified_gamma, result)
@@ -211,7 +275,7 @@ def bandwidth_search(
     values = np.array([gamma_at(x) for x in grid])
     best = int(np.argmax(values))
     status = Status.CONVERGED
-    if values[best] > 0.0 and not deadline.expired():
+    if refine and values[best] > 0.0 and not deadline.expired():
         left = grid[max(best - 1, 0)]
         right = grid[min(best + 1, grid.size - 1)]
         scipy.optimize.minimize_scalar(
