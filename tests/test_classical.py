@@ -127,13 +127,13 @@ def test_max_evaluations_gives_iteration_limit() -> None:
 
 def test_time_limit_stops_the_search_with_the_best_so_far(monkeypatch) -> None:
     """Each evaluation is slowed to 5 ms, the limit is 60 ms: the scan cannot finish."""
-    original = classical_module.evaluate
+    original = classical_module.candidate_gamma
 
-    def slow(problem, q_filter, **kwargs):
+    def slow(problem, q_filter):
         time.sleep(0.005)
-        return original(problem, q_filter, **kwargs)
+        return original(problem, q_filter)
 
-    monkeypatch.setattr(classical_module, "evaluate", slow)
+    monkeypatch.setattr(classical_module, "candidate_gamma", slow)
     problem = problem_for(0)
     start = time.perf_counter()
     result = design(problem, Structure(2, 2, 0), method="binomial", time_limit=0.06)

@@ -8,7 +8,7 @@ import control
 import numpy as np
 import pytest
 
-from qconvex import InnerLoopProblem, InvalidGridError, frequency_data_weight, integral_weight, makeweight
+from qconvex import InnerLoopProblem, InvalidGridError, frequency_data_weight, integral_weight
 from qconvex.grids import MAX_GRID_SPACING_DECADES, frequency_grid, validate_grid
 
 s = control.tf("s")

@@ -483,7 +483,9 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
         value = _grid_gamma(np.abs(rows[0]), np.abs(rows[1]))[0]
         return value if math.isfinite(value) else math.inf
 
-    low, high = math.log10(omega[index - 1]), math.log10(omega[index + 1])
+    # omega[0] = 0: below the first positive sample, search a decade down
+    low = math.log10(omega[index - 1]) if omega[index - 1] > 0.0 else math.log10(omega[index]) - 1.0
+    high = math.log10(omega[index + 1])
     found = scipy.optimize.minimize_scalar(pointwise, bounds=(low, high), method="bounded",
                                            options={"xatol": 1e-9, "maxiter": 60})
     if math.isfinite(found.fun) and found.fun < bound:

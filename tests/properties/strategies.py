@@ -25,11 +25,7 @@ Infeasible problems (:func:`infeasible_cases`)
 ----------------------------------------------
 Every Q of Omega(n, k, q) has Q(0) = 1 (Q(z = 1) = 1 sampled), so |W_TD(0)| >= 1
 makes ||W_TD Q||_inf < 1 impossible for every filter of every structure (the weight
-may dip below 1 elsewhere).  :func:`classical_infeasible_cases` are infeasible for
-the classical families only: a constant W_TD = c with c times the family's
-bandwidth-independent peak of |Q| above 1 (q >= 1); :func:`fixed_pole_infeasible_cases`
-fix the poles of a filter without free numerator coefficient (n = k + q), whose
-||W_TD Q||_inf >= 1 is computed exactly.
+may dip below 1 elsewhere).
 """
 
 from __future__ import annotations
@@ -38,7 +34,6 @@ import math
 from dataclasses import dataclass, field
 
 import control
-import numpy as np
 from hypothesis import settings
 from hypothesis import strategies as st
 
@@ -54,8 +49,6 @@ __all__ = [
     "inner_loop_cases",
     "sampled_cases",
     "infeasible_cases",
-    "classical_infeasible_cases",
-    "fixed_pole_infeasible_cases",
     "time_limits",
 ]
 

@@ -16,7 +16,7 @@ from qconvex.errors import InfeasibleError, TimeLimitError
 from qconvex.families import FAMILIES, classical_filter
 
 from checks import check_against_limit, check_design, check_search_error, check_time, log, run
-from strategies import Case, examples, infeasible_cases, inner_loop_cases, sampled_cases, structures
+from strategies import Case, examples, infeasible_cases, inner_loop_cases, sampled_cases
 
 #: Time limits of the bounded-run-time property (s).
 TIME_LIMITS = st.sampled_from([0.5, 2.0, 4.0])
