@@ -292,8 +292,16 @@ def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method:
                 "frequencies only) and pass them as weights=..., or use method='socp', which "
                 "works on the data directly"
             )
+        limit = options.get("time_limit")
+        if limit is not None and "time_limit" not in settings:
+            # time_limit bounds the whole call: the derivation first, the (29) design
+            # gets what is left (the property tests measured 3.6 s for a 2 s limit
+            # when only the (29) design was bounded)
+            settings["time_limit"] = limit
         derived = problem.derive_weights(**settings)
         derivation_time = time.perf_counter() - start
+        if limit is not None:
+            options = dict(options, time_limit=max(float(limit) - derivation_time, 1e-3))
     if method in RATIONAL_WEIGHT_METHODS and derived.problem.is_frequency_data:
         raise InvalidWeightError(
             f"method {method!r} needs rational weights W_TD, W_C, but the derived weights are "
