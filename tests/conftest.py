@@ -6,7 +6,7 @@ Hypothesis profiles
 the suite is reproducible and fast.  ``thorough``: many more (random) examples for
 a local soak run::
 
-    HYPOTHESIS_PROFILE=thorough python -m pytest -q tests
+    python -m pytest -q tests --hypothesis-profile=thorough   (or HYPOTHESIS_PROFILE=thorough)
 
 Oracles
 -------

@@ -283,7 +283,10 @@ def infeasible_cases(draw, classical: bool = False, hinf: bool = False, sampled:
     q, k = structure.internal_model_order, structure.relative_degree
     w_c, text_c, corners_c, _ = draw(performance_weights(q, hinf=hinf))
     w_td, text_td, corners_td = draw(robustness_weights(k, corners_c[0] / 10.0))
-    level = draw(_log_uniform(1.0, 10.0))
+    # |W_TD(0)| in [1.001, 10]: at exactly 1 the rounding of the scaled weight can
+    # leave |W_TD(0)| = 1 - 1e-16 and a feasible (gamma ~ 1e-15) problem (found by
+    # the thorough profile: level 1.0 drawn, a verified binomial design returned)
+    level = draw(_log_uniform(1.001, 10.0))
     dc = abs(control.dcgain(w_td))
     if draw(st.booleans()):
         # a dip below 1 between the low-frequency plateau and the rise
