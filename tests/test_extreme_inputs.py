@@ -225,3 +225,42 @@ def test_a_pole_computed_as_zero_does_not_break_the_peak_check(oracle):
     problem = InnerLoopProblem(integral_weight(0, 1.0, 1e-8), makeweight(1e-6, 100.0, 1e6))
     result = design(problem, Structure(3, 2, 1), "binomial")
     _assert_verified(problem, result.q_filter, result.gamma, oracle, 1e-3, 1e6)
+
+
+#: The Q(delta) a time-limited sampled SOCP scan returned on a random problem of the
+#: thorough property profile (Omega(8, 2, 1), eight poles at 9.12e-5 rad/s), exact.
+_CLUSTERED_NUMERATOR = ['0x1.0000000000000p+0', '0x1.b718f9c21d600p+15', '0x1.af8fc873054a9p+29',
+                        '0x1.a3607a86f057ep+43', '0x1.4644adeca9ec4p+56', '0x1.19687c1feb6f5p+69',
+                        '0x1.0c08e52695e4ap+72']
+_CLUSTERED_DENOMINATOR = ['0x1.0000000000000p+0', '0x1.b718f9c21d600p+15', '0x1.78935583c4682p+30',
+                          '0x1.a31900ec6f05ep+44', '0x1.49cf47a0814dep+58', '0x1.776bd4586aa02p+71',
+                          '0x1.2e2ceb721b443p+84', '0x1.3ba00e522ca55p+96', '0x1.49ac71fcdbe0cp+107']
+
+
+def _second_order(numerator, denominator):
+    """((s/wz)^2 + 2 zz s/wz + 1) / ((s/wp)^2 + 2 zp s/wp + 1), as in tests/properties."""
+    def factor(pair):
+        return [1.0] if pair is None else [1.0 / pair[0] ** 2, 2 * pair[1] / pair[0], 1.0]
+    return control.tf(factor(numerator), factor(denominator))
+
+
+def test_a_missed_basin_of_the_pointwise_gamma_is_caught():
+    # eight nearly coincident poles: the norm machinery certified gamma = 0.00190393
+    # while the rows give 0.00190371 at 9.67e-5 rad/s (1.2e-4 too high; the dense-grid
+    # check of the property tests failed).  The cross-check's samples lay in the other
+    # basin of the pointwise gamma (0.0019152 at 5.3e-5 rad/s) and refined only there;
+    # it now refines every basin within 5 % of the best and raises
+    from qconvex.qfilter import FilterCoefficients
+    from qconvex.sampled import DeltaFilter, SampledProblem, evaluate_sampled, tustin_weight
+
+    ts, corner = 0.14427023950489973, 6.823386941416693e-06
+    weight_c = integral_weight(0, 0.025118864315095794) * _second_order(
+        (2.5118864315095792, 0.05), (0.0004355118736855683, 0.7))
+    weight_td = (0.00017338039977541375 * _second_order((corner, 0.3), None) * (s / corner + 1)
+                 / (s / 0.0002377503991441414 + 1) / (s / 251.18864315095792 + 1) ** 2)
+    problem = SampledProblem(tustin_weight(weight_c, ts), tustin_weight(weight_td, ts), ts)
+    q_filter = DeltaFilter(FilterCoefficients(
+        np.array([float.fromhex(x) for x in _CLUSTERED_NUMERATOR]),
+        np.array([float.fromhex(x) for x in _CLUSTERED_DENOMINATOR])), ts)
+    with pytest.raises(SolverError, match=r"certified gamma 0\.0019039\d* exceeds 0\.0019037"):
+        evaluate_sampled(problem, q_filter)

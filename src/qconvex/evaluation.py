@@ -46,7 +46,6 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.optimize
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidStructureError, SolverError
@@ -73,6 +72,15 @@ CROSS_CHECK_SAMPLES_PER_DECADE = 10
 #: Relative slack of the cross-check: the norms are accurate to 1e-10, the pointwise
 #: values to rounding; a larger contradiction is a failed norm computation.
 CROSS_CHECK_SLACK = 1e-7
+#: Sampled local minima of the pointwise gamma within this relative distance of the
+#: best are refined by the cross-check (several basins of nearly equal depth).
+CROSS_CHECK_BASIN = 0.05
+#: At most this many basins are refined per evaluation.
+CROSS_CHECK_REFINEMENTS = 6
+#: Points of the fine sampling of each basin and of each zoom stage.
+CROSS_CHECK_BASIN_POINTS = 48
+#: Zoom stages around the best fine sample (each narrows the interval 23-fold).
+CROSS_CHECK_ZOOMS = 3
 
 
 @dataclass(frozen=True, repr=False)
@@ -424,8 +432,8 @@ def _cross_check(problem: StackedProblem, coefficients: FilterCoefficients,
     below a value its row attains, or a certified gamma above the pointwise gamma of
     (29) at one frequency (which bounds the true gamma from above), can only come from
     a failed norm computation on an ill-conditioned realisation; it is an error, never
-    a reported figure (issue 7: no unverified claims).  Measured cost: about 0.2 ms
-    (two-inertia joint, n = 6), under 1 % of an evaluation.
+    a reported figure (issue 7: no unverified claims).  Measured cost: 1.0 ms of a
+    25 ms evaluation (two-inertia joint, n = 6, machine under load): 4 %.
     """
     corners = [weight.corner_frequencies for weight in problem._weights()]
     marks = np.concatenate(corners + [np.abs(poles)])
@@ -459,39 +467,70 @@ def _cross_check(problem: StackedProblem, coefficients: FilterCoefficients,
         raise SolverError(
             "the evaluation is inconsistent: " + "; ".join(contradictions)
             + f"; the norm computation failed on an ill-conditioned realisation (filter poles "
-            f"from {spread.min():.3g} to {spread.max():.3g} rad/s); rescale the weights or "
-            "report the problem"
+            f"from {spread.min():.3g} to {spread.max():.3g} rad/s): this filter cannot be "
+            "verified in double precision; try other poles (distinct rather than repeated, "
+            "a narrower spread) or weights with fewer decades between their corners"
         )
 
 
 def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
                         omega: NDArray[np.float64], a: NDArray[np.float64],
                         b: NDArray[np.float64]) -> tuple[float, float]:
-    """The smallest pointwise gamma of (29) near the sampled minimum, and where.
+    """The smallest pointwise gamma of (29) near the sampled local minima, and where.
 
-    The sampled minimum is refined by a bounded scalar search in log frequency
-    between its neighbours, so that the cross-check compares the certified gamma
-    with a value close to the true minimum (every pointwise value bounds the true
-    gamma from above).
+    Every sampled local minimum within ``CROSS_CHECK_BASIN`` of the best (at most
+    ``CROSS_CHECK_REFINEMENTS`` of them, best first) is sampled finely between its
+    neighbours, and the best fine sample is refined by zooming in on it (vectorised
+    samples, no scalar search: a call costs about 0.1 ms): the pointwise gamma can have
+    several basins of nearly equal depth, and the sampled best need not lie in the
+    deepest (measured: an 8-fold pole at 9.12e-5 rad/s, sampled best 0.0019152 at
+    5.3e-5 rad/s, true minimum 0.0019037 at 9.67e-5 rad/s).  Every pointwise value
+    bounds the true gamma from above.
     """
     bound, index = _grid_gamma(a, b)
     where = float(omega[index])
-    if bound <= 0.0 or index == 0 or index == omega.size - 1:
+    if bound <= 0.0 or omega.size < 3:
+        return bound, where
+    with np.errstate(divide="ignore", invalid="ignore"):
+        values = np.sqrt(1.0 - b**2) / a
+    values = np.where(np.isfinite(values), values, np.inf)
+    inner = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:])) + 1
+    inner = inner[values[inner] <= bound * (1.0 + CROSS_CHECK_BASIN)]
+    inner = inner[np.argsort(values[inner])][:CROSS_CHECK_REFINEMENTS]
+    if inner.size == 0:
         return bound, where
 
-    def pointwise(log_omega: float) -> float:
+    def pointwise(frequencies: NDArray[np.float64]) -> NDArray[np.float64]:
+        # the gamma of (29) at each frequency: 0 where |W_TD Q| >= 1
         with np.errstate(all="ignore"):
-            rows = stacked_responses(problem, coefficients, np.array([10.0 ** log_omega]))
-        value = _grid_gamma(np.abs(rows[0]), np.abs(rows[1]))[0]
-        return value if math.isfinite(value) else math.inf
+            rows = stacked_responses(problem, coefficients, frequencies)
+            robust = np.abs(rows[1])
+            found = np.sqrt(1.0 - robust**2) / np.abs(rows[0])
+        found = np.where(robust >= 1.0, 0.0, found)
+        return np.where(np.isfinite(found), found, np.inf)
 
-    # omega[0] = 0: below the first positive sample, search a decade down
-    low = math.log10(omega[index - 1]) if omega[index - 1] > 0.0 else math.log10(omega[index]) - 1.0
-    high = math.log10(omega[index + 1])
-    found = scipy.optimize.minimize_scalar(pointwise, bounds=(low, high), method="bounded",
-                                           options={"xatol": 1e-9, "maxiter": 60})
-    if math.isfinite(found.fun) and found.fun < bound:
-        return float(found.fun), float(10.0 ** found.x)
+    # one vectorised fine sampling of every basin (between the neighbours of its
+    # sampled minimum; omega[0] = 0 is replaced by a decade below), then zoom stages
+    # around the best fine sample
+    lows = np.where(omega[inner - 1] > 0.0, omega[inner - 1], omega[inner] / 10.0)
+    highs = omega[inner + 1]
+    steps = np.linspace(0.0, 1.0, CROSS_CHECK_BASIN_POINTS)
+    fine = 10.0 ** (np.log10(lows)[:, None]
+                    + np.outer(np.log10(highs) - np.log10(lows), steps)).ravel()
+    fine_values = pointwise(fine)
+    best = int(np.argmin(fine_values))
+    if fine_values[best] < bound:
+        bound, where = float(fine_values[best]), float(fine[best])
+    span = float(np.log10(highs / lows).max()) / (CROSS_CHECK_BASIN_POINTS - 1)
+    centre = math.log10(fine[best])
+    for _ in range(CROSS_CHECK_ZOOMS):
+        # zoom in on the best sample (vectorised: one call per stage)
+        zoom = 10.0 ** np.linspace(centre - span, centre + span, CROSS_CHECK_BASIN_POINTS)
+        zoom_values = pointwise(zoom)
+        best = int(np.argmin(zoom_values))
+        if zoom_values[best] < bound:
+            bound, where = float(zoom_values[best]), float(zoom[best])
+        centre, span = math.log10(zoom[best]), 2.0 * span / (CROSS_CHECK_BASIN_POINTS - 1)
     return bound, where
 
 

@@ -12,7 +12,7 @@ import pytest
 
 from qconvex import (InnerLoopProblem, Structure, design, evaluate, integral_weight, makeweight,
                      stacked_responses)
-from qconvex.errors import TimeLimitError
+from qconvex.errors import InfeasibleError, TimeLimitError
 from qconvex.families import classical_filter
 from qconvex.qfilter import FilterCoefficients
 from qconvex.results import Status
@@ -254,3 +254,21 @@ def test_sufficient_closed_loop_route_bounds_the_weight_derivation_too(monkeypat
     assert seen["derivation limit"] == 30.0
     derivation = 30.0 - seen["design limit"]
     assert 0.0 < derivation < 30.0 and result.gamma > 0
+
+
+def test_fixed_poles_without_free_coefficients_are_evaluated_not_solved():
+    """socp, thorough profile: n = k + q with fixed binomial poles (no free numerator
+    coefficient) and an improper W_TD = 5e-4 (s/2.67e-6 + 1)^2: the one-variable cone
+    solve ended AlmostSolved and the route raised SolverError instead of the typed
+    InfeasibleError.  The poles fix the filter, so it is now evaluated exactly."""
+    s = control.tf("s")
+    corner = 2.6730064086633115e-06
+    problem = InnerLoopProblem(integral_weight(1, 0.01),
+                               5.000000000000001 * 0.0001 * (s / corner + 1) * (s / corner + 1))
+    with pytest.raises(InfeasibleError, match=r"fix the whole filter .* = 1\.5 >= 1"):
+        design(problem, Structure(3, 2, 1), "socp", poles="binomial", bandwidth=8.4527884516029e-05)
+    # a feasible n = k + q design is the family filter itself, with its exact gamma
+    feasible = InnerLoopProblem(integral_weight(1, 1.0), makeweight(0.01, 100.0, 4.0))
+    result = design(feasible, Structure(3, 2, 1), "socp", poles="binomial", bandwidth=30.0)
+    exact = evaluate(feasible, classical_filter("binomial", Structure(3, 2, 1), 30.0))
+    assert result.gamma == pytest.approx(exact.gamma, rel=1e-12) and result.statistics.n_solves == 0

@@ -210,6 +210,38 @@ def _window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray
     return windows[index, best], ratios[index, best]
 
 
+def _fixed_filter(problem: StackedProblem, start: ScaledFilter, formulation: str,
+                  omega: NDArray[np.float64]) -> FixedPoleResult:
+    """n = k + q: the poles fix the whole filter (no free numerator coefficient).
+
+    No cone program is needed (nor trusted: Clarabel ended such one-variable solves
+    ``AlmostSolved`` for an improper W_TD with gain 7e7 s^2, found by the thorough
+    property profile): the filter is evaluated exactly, and its verified gamma is
+    both the lower and the upper end.
+    """
+    coefficients = start.coefficients()
+    verified, _, evaluation = continuous_gamma(problem, coefficients, formulation)
+    common = dict(filter=start, gridded_gamma=verified, active_grid=np.zeros(0),
+                  base_grid_size=int(omega.size), n_solves=0, n_iterations=0, n_refinements=0,
+                  certified=True)
+    if evaluation is None:
+        return FixedPoleResult(coefficients=None, verified_gamma=0.0, upper=None,
+                               status=Status.STALLED, message=(
+                                   "the fixed filter (no free numerator coefficient) could not "
+                                   "be verified"), **common)
+    if verified <= 0.0:
+        return FixedPoleResult(coefficients=None, verified_gamma=0.0, upper=0.0,
+                               status=Status.INFEASIBLE, message=(
+                                   f"the poles fix the whole filter (n = k + q) and its "
+                                   f"||{problem.ROW_LABELS[1]}||_inf = "
+                                   f"{evaluation.robustness_norm:.6g} >= 1"), **common)
+    upper = evaluation.gamma_upper if formulation == "stacked" else verified
+    return FixedPoleResult(coefficients=coefficients, verified_gamma=verified, upper=upper,
+                           status=Status.CONVERGED,
+                           message="the poles fix the whole filter (n = k + q): evaluated exactly",
+                           **common)
+
+
 def design_fixed_poles(
     problem: StackedProblem,
     denominator: ScaledFilter,
@@ -257,6 +289,8 @@ def design_fixed_poles(
             message="the fixed poles are not stable in the problem's domain", certified=certify,
         )
     omega = base_grid(problem, settings, start.poles()) if grid is None else grid
+    if structure.free_coefficients == 0 and certify:
+        return _fixed_filter(problem, start, formulation, omega)
     base = affine_rows(problem, start, omega)
     transform = base.conditioning_transform()
     base_t = base.transformed(transform)

@@ -754,7 +754,7 @@ def _raise_without_filter(result: FixedPoleResult, structure: Structure,
     if result.status is Status.INFEASIBLE:
         raise InfeasibleError(
             f"for the given poles no filter of {structure} has ||{problem.ROW_LABELS[1]}||_inf < 1 "
-            f"on the grid ({result.message}); move the poles (e.g. a lower bandwidth) or relax "
+            f"{'' if structure.free_coefficients == 0 else 'on the grid '}({result.message}); move the poles (e.g. a lower bandwidth) or relax "
             f"{problem.WEIGHT_LABELS[1]}",
             bracket=bracket, status=Status.INFEASIBLE,
         )
