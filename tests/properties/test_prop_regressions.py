@@ -272,3 +272,19 @@ def test_fixed_poles_without_free_coefficients_are_evaluated_not_solved():
     result = design(feasible, Structure(3, 2, 1), "socp", poles="binomial", bandwidth=30.0)
     exact = evaluate(feasible, classical_filter("binomial", Structure(3, 2, 1), 30.0))
     assert result.gamma == pytest.approx(exact.gamma, rel=1e-12) and result.statistics.n_solves == 0
+
+
+def test_bandwidth_search_looks_below_its_band_when_nothing_there_is_feasible():
+    """socp, ci profile after the strategies changed: Omega(2, 2 - 1, 1) with an improper
+    W_TD of gain 2.4e7 s (corners 2.9e-6 .. 1e-2 rad/s): no family bandwidth of the
+    scan band (a decade beyond the corners) met ||W_TD Q|| < 1 and the route raised
+    InfeasibleError, but bandwidths near 3e-9 rad/s are feasible.  The search now
+    tries up to LOW_BANDWIDTH_DECADES below its band before giving up."""
+    performance = control.tf([9.05732601e-01, 1.02801630e-04],
+                             [5.29663444e+03, 1.07311896e+00, 1.40571442e-05, 4.76430987e-11])
+    robustness = control.tf([6.90239804e+14, 1.17837519e+10, 6.28936529e+04, 9.97700064e-02],
+                            [2.84942671e+07, 2.13520086e+03, 1.00000000e+00])
+    problem = InnerLoopProblem(performance, robustness)
+    result = design(problem, Structure(2, 1, 1), "socp")
+    assert result.gamma > 0 and result.details.bandwidth < 2.9e-6 / 10.0
+    assert evaluate(problem, result.q_filter).robustness_norm < 1.0

@@ -42,6 +42,8 @@ update stops when the verified gamma no longer grows by ``update_tolerance``.
 
 from __future__ import annotations
 
+import dataclasses
+
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -202,9 +204,23 @@ def bandwidth_search(
     if corners.size == 0:
         corners = np.array([1.0])
     low, high = corners[0] * 10.0 ** (-scan_decades), corners[-1] * 10.0**scan_decades
-    return _scan(problem, structure, family,
-                 lambda bandwidth: family_denominator(family, structure.order, bandwidth),
-                 low, high, settings, deadline, scan_points, tolerance, refine)
+
+    def denominator_at(bandwidth: float) -> NDArray[np.float64]:
+        return family_denominator(family, structure.order, bandwidth)
+
+    search = _scan(problem, structure, family, denominator_at, low, high, settings, deadline,
+                   scan_points, tolerance, refine)
+    if search.result is not None or search.status is Status.TIME_LIMIT:
+        return search
+    # no scanned bandwidth meets ||W_TD Q||_inf < 1: a lower one may (Q then rolls off
+    # before W_TD rises; measured on a random problem of the property tests: an
+    # improper W_TD of gain 2.4e7 s, feasible only 1.5 decades below the scan)
+    lower = _scan(problem, structure, family, denominator_at, low * 10.0 ** (-LOW_BANDWIDTH_DECADES),
+                  low, settings, deadline, scan_points, tolerance, refine)
+    tried = sorted(zip(search.bandwidths + lower.bandwidths, search.gammas + lower.gammas))
+    return dataclasses.replace(
+        lower, bandwidths=tuple(b for b, _ in tried), gammas=tuple(g for _, g in tried),
+        n_solves=search.n_solves + lower.n_solves)
 
 
 def scale_search(
@@ -327,6 +343,9 @@ class PoleUpdates:
 #: Factor by which the trust radius shrinks when a pole-update step finds nothing
 #: (at most twice per update).
 STALL_SHRINK = 3.0
+#: Decades below the scan band that :func:`bandwidth_search` tries when no bandwidth
+#: of the band meets the robustness bound.
+LOW_BANDWIDTH_DECADES = 4.0
 
 
 def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: NDArray,
