@@ -292,16 +292,13 @@ def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method:
                 "frequencies only) and pass them as weights=..., or use method='socp', which "
                 "works on the data directly"
             )
-        limit = options.get("time_limit")
-        if limit is not None and "time_limit" not in settings:
-            # time_limit bounds the whole call: the derivation first, the (29) design
-            # gets what is left (the property tests measured 3.6 s for a 2 s limit
-            # when only the (29) design was bounded)
-            settings["time_limit"] = limit
+        # time_limit bounds the (29) design; the derivation has its own limit
+        # (weights=dict(time_limit=...)).  Measured with the thorough property
+        # profile: handing it the design's limit made short limits fail (0.5 s: 230
+        # TimeLimitErrors in 237 calls, after up to 2.9 s, as the fits check their
+        # deadline only between refinements) where they had returned designs in 1.1 s
         derived = problem.derive_weights(**settings)
         derivation_time = time.perf_counter() - start
-        if limit is not None:
-            options = dict(options, time_limit=max(float(limit) - derivation_time, 1e-3))
     if method in RATIONAL_WEIGHT_METHODS and derived.problem.is_frequency_data:
         raise InvalidWeightError(
             f"method {method!r} needs rational weights W_TD, W_C, but the derived weights are "

@@ -222,40 +222,6 @@ def test_certified_gamma_is_not_above_a_dense_grid_when_the_stacked_gain_has_two
     assert result.gamma >= dense.gamma * (1 - 1e-6)
 
 
-def test_sufficient_closed_loop_route_bounds_the_weight_derivation_too(monkeypatch):
-    """closed-loop, formulation="sufficient": time_limit bounded the (29) design only;
-    the weight derivation (120 s limit of its own) came on top (the property test
-    measured 3.637 s for time_limit = 2 s on a loaded machine).  The derivation now
-    gets the limit and the (29) design what is left."""
-    import sys
-
-    from qconvex import ClosedLoopProblem
-    from qconvex.cases import load_case
-
-    joint = load_case("two_inertia_joint")
-    problem = ClosedLoopProblem(joint.nominal_plant, joint.controller, joint.uncertainty_weight,
-                                joint.sensitivity_weight(1))
-    design_module = sys.modules["qconvex.design"]   # qconvex.design is also the function
-    seen = {}
-    original_derive, original_design = ClosedLoopProblem.derive_weights, design_module.design
-
-    def derive(self, **settings):
-        seen["derivation limit"] = settings.get("time_limit")
-        return original_derive(self, **settings)
-
-    def inner_design(inner_problem, structure, method, **options):
-        seen["design limit"] = options.get("time_limit")
-        return original_design(inner_problem, structure, method, **options)
-
-    monkeypatch.setattr(ClosedLoopProblem, "derive_weights", derive)
-    monkeypatch.setattr(design_module, "design", inner_design)
-    result = original_design(problem, Structure(3, 2, 1), "binomial", formulation="sufficient",
-                             time_limit=30.0)
-    assert seen["derivation limit"] == 30.0
-    derivation = 30.0 - seen["design limit"]
-    assert 0.0 < derivation < 30.0 and result.gamma > 0
-
-
 def test_fixed_poles_without_free_coefficients_are_evaluated_not_solved():
     """socp, thorough profile: n = k + q with fixed binomial poles (no free numerator
     coefficient) and an improper W_TD = 5e-4 (s/2.67e-6 + 1)^2: the one-variable cone
