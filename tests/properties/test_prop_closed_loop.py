@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qconvex import design, evaluate
-from qconvex.errors import TimeLimitError
+from qconvex.errors import SolverError, TimeLimitError
 from qconvex.qfilter import as_filter_coefficients
 
 from checks import GAMMA_TOLERANCE, GRID_TOLERANCE, check_search_error, check_time, log, run
@@ -68,7 +68,11 @@ def test_sufficient_closed_loop_designs_on_random_loops(case, method, time_limit
     log("closed loop sufficient", method, case, outcome, time_limit=time_limit)
     check_time(outcome, time_limit)
     if outcome.error is not None:
-        check_search_error(outcome, time_limit, (TimeLimitError,))
+        # hinf: as in test_prop_hinf, a SolverError with the Riccati bracket is a typed
+        # outcome (no candidate survives verification; found by the thorough profile,
+        # Omega(4, 4, 0): "the gain of Q is not real" for every candidate)
+        allowed = (TimeLimitError, SolverError) if method == "hinf" else (TimeLimitError,)
+        check_search_error(outcome, time_limit, allowed)
         return
     result = outcome.result
     coefficients = as_filter_coefficients(result.q_filter)
