@@ -32,6 +32,7 @@ base grid is the data grid, step 3 is skipped and the result is marked uncertifi
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -214,10 +215,10 @@ def _fixed_filter(problem: StackedProblem, start: ScaledFilter, formulation: str
                   omega: NDArray[np.float64]) -> FixedPoleResult:
     """n = k + q: the poles fix the whole filter (no free numerator coefficient).
 
-    No cone program is needed (nor trusted: Clarabel ended such one-variable solves
-    ``AlmostSolved`` for an improper W_TD with gain 7e7 s^2, found by the thorough
-    property profile): the filter is evaluated exactly, and its verified gamma is
-    both the lower and the upper end.
+    The fallback of :func:`design_fixed_poles` when the cone program failed on such a
+    filter (Clarabel ended one-variable solves ``AlmostSolved`` for an improper W_TD
+    with gain 7e7 s^2, found by the thorough property profile): the filter is
+    evaluated exactly, and its verified gamma is both the lower and the upper end.
     """
     coefficients = start.coefficients()
     verified, _, evaluation = continuous_gamma(problem, coefficients, formulation)
@@ -289,8 +290,6 @@ def design_fixed_poles(
             message="the fixed poles are not stable in the problem's domain", certified=certify,
         )
     omega = base_grid(problem, settings, start.poles()) if grid is None else grid
-    if structure.free_coefficients == 0 and certify:
-        return _fixed_filter(problem, start, formulation, omega)
     base = affine_rows(problem, start, omega)
     transform = base.conditioning_transform()
     base_t = base.transformed(transform)
@@ -387,6 +386,16 @@ def design_fixed_poles(
         if status is Status.CONVERGED:
             status = Status.STALLED
     verified, gridded, candidate, coefficients = best
+    if structure.free_coefficients == 0 and certify and coefficients is None \
+            and status is Status.STALLED:
+        # the poles fix the whole filter: a failed cone solve says nothing about it
+        # (Clarabel AlmostSolved on a one-variable program, FAILURES.md #14), the
+        # exact evaluation does.  Only as a fallback: the cone solution's grid and
+        # duals feed the pole search (measured: using the shortcut always cut the
+        # closed-loop socp (20) design at Omega(3, 2, 1) from 570 to 72)
+        exact = _fixed_filter(problem, start, formulation, omega)
+        return dataclasses.replace(exact, n_solves=n_solves, n_iterations=n_iterations,
+                                   outcomes=tuple(outcomes))
     return FixedPoleResult(
         filter=candidate, coefficients=coefficients, verified_gamma=verified,
         gridded_gamma=gridded, upper=upper, active_grid=frequencies, base_grid_size=int(omega.size),
