@@ -266,11 +266,17 @@ def candidate_gamma(problem: StackedProblem, q_filter: object) -> float:
         return 0.0
 
 
+def _pointwise_gammas(a: NDArray, b: NDArray) -> NDArray[np.float64]:
+    """sqrt(1 - b^2) / a, the gamma of (29) at each frequency (0 where b >= 1)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        values = np.sqrt(1.0 - b**2) / a
+    return np.where(b >= 1.0, 0.0, values)
+
+
 def _grid_gamma(a: NDArray, b: NDArray) -> tuple[float, int]:
     if np.any(b >= 1.0):
         return 0.0, int(np.argmax(b))
-    with np.errstate(divide="ignore"):
-        bound = np.sqrt(1.0 - b**2) / a
+    bound = _pointwise_gammas(a, b)
     index = int(np.argmin(bound))
     return float(bound[index]), index
 
@@ -491,8 +497,7 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
     where = float(omega[index])
     if bound <= 0.0 or omega.size < 3:
         return bound, where
-    with np.errstate(divide="ignore", invalid="ignore"):
-        values = np.sqrt(1.0 - b**2) / a
+    values = _pointwise_gammas(a, b)
     values = np.where(np.isfinite(values), values, np.inf)
     inner = np.flatnonzero((values[1:-1] <= values[:-2]) & (values[1:-1] <= values[2:])) + 1
     inner = inner[values[inner] <= bound * (1.0 + CROSS_CHECK_BASIN)]
@@ -501,12 +506,9 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
         return bound, where
 
     def pointwise(frequencies: NDArray[np.float64]) -> NDArray[np.float64]:
-        # the gamma of (29) at each frequency: 0 where |W_TD Q| >= 1
         with np.errstate(all="ignore"):
             rows = stacked_responses(problem, coefficients, frequencies)
-            robust = np.abs(rows[1])
-            found = np.sqrt(1.0 - robust**2) / np.abs(rows[0])
-        found = np.where(robust >= 1.0, 0.0, found)
+            found = _pointwise_gammas(np.abs(rows[0]), np.abs(rows[1]))
         return np.where(np.isfinite(found), found, np.inf)
 
     # one vectorised fine sampling of every basin (between the neighbours of its
