@@ -69,7 +69,8 @@ def test_riccati_verdicts_with_a_tiny_control_effort_row():
         0.0005035006087879048 * (s / 0.007655966069112562 + 1))
     classical = design(problem, Structure(3, 3, 0), method="binomial")
     assert classical.gamma > 800
-    result = design(problem, Structure(4, 3, 0), method="hinf")
+    # the effort row of that run (the default corner now gives 9e-9, see #18)
+    result = design(problem, Structure(4, 3, 0), method="hinf", control_effort=2.9e-10)
     assert result.details.control_effort < 1e-9
     assert result.gamma > classical.gamma
     assert result.claimed_gamma > classical.gamma and result.bracket.upper >= result.gamma
@@ -254,3 +255,70 @@ def test_bandwidth_search_looks_below_its_band_when_nothing_there_is_feasible():
     result = design(problem, Structure(2, 1, 1), "socp")
     assert result.gamma > 0 and result.details.bandwidth < 2.9e-6 / 10.0
     assert evaluate(problem, result.q_filter).robustness_norm < 1.0
+
+
+def _omega_532_problem() -> InnerLoopProblem:
+    return InnerLoopProblem(integral_weight(2, 0.041783036664662175),
+                            makeweight(0.00016368165214278085, 0.00042756288615158623,
+                                       67.2981361838245, order=2))
+
+
+def test_every_feasible_riccati_verdict_has_a_stable_closed_loop():
+    """hinf route, Omega(5, 3, 2) (#16): with OpenBLAS's Haswell, Sandybridge and
+    Prescott kernels the unscaled pencil (||D12|| = 3e-9) accepted every gamma from 0.68
+    to 1.0 times the optimum with closed loops whose poles reached +760 rad/s, and no
+    candidate verified.  A feasible verdict must come with a stable closed loop (the
+    level-1 controller of a stabilising X >= 0 stabilises); the test then falls back to
+    the scaled pencil.  Checked here on the closed loop itself, independently of the
+    kernel that produced the subspace."""
+    import scipy.linalg
+    from qconvex.hinf.riccati import riccati_test
+    from qconvex.hinf.synthesis import setup_synthesis
+
+    setup = setup_synthesis(_omega_532_problem(), Structure(5, 3, 2))
+    feasible = 0
+    for gamma in 8.404e-8 * np.linspace(0.5, 1.0, 26):
+        test = riccati_test(setup.plant.matrices(gamma), setup.central)
+        if test.feasible:
+            feasible += 1
+            poles = scipy.linalg.eigvals(test.filter.a, test.filter.e)
+            assert np.all(poles[np.isfinite(poles)].real < 0.0), gamma
+        else:
+            assert test.reason in ("at the boundary", "unstable closed loop",
+                                   "X not positive semidefinite", "imaginary-axis eigenvalues"), test.reason
+    assert feasible >= 10   # the optimum is 8.31e-8: most of the band below it is feasible
+
+
+def test_hinf_designs_when_the_effort_row_of_a_high_order_pseudo_plant_is_tiny():
+    """hinf route, Omega(7, 4, 1) (#18): the effort row reached |W_TD| at 1e3 times
+    the highest corner for every pseudo plant, so for rel(P~) = 3 eps was 9.4e-16
+    (R22 = 1e-31 next to R11 ~ 1): the Riccati test rejected every gamma down to 4e-34
+    (a false InfeasibleError) on a problem where the SOCP verifies 4.1e-4.  The corner
+    now sits at 1e3^(1/rel(P~)) times the highest corner."""
+    problem = InnerLoopProblem(
+        integral_weight(1, 0.041495404263436286),
+        makeweight(0.00013489628825916533, 0.0008452788451602897, 2.0092314171986563, order=1))
+    structure = Structure(7, 4, 1)
+    result = design(problem, structure, method="hinf")
+    assert result.details.control_effort > 1e-12
+    socp = design(problem, structure, method="socp", poles="binomial", bandwidth=1e-4)
+    assert max(result.gamma, socp.gamma) <= result.bracket.upper
+    assert result.coefficients.relative_degree == 4 and result.coefficients.internal_model_order == 1
+
+
+def test_hinf_through_29_on_a_loop_whose_derived_performance_weight_has_no_integrator():
+    """hinf route through (29), a DC motor with an integrator under a lead controller,
+    Omega(5, 2, 1) (#17): the derived W_C had no integrator, so no zero of 1 - Q sat
+    near s = 0 and (10) moved the zero nearest s = 0, one root of a complex pair: every
+    candidate failed with "a root set of Q is not closed under conjugation".  The
+    synthesis now gives W_C the missing integral factors and (10) moves real zeros and
+    pairs whole."""
+    from qconvex import ClosedLoopProblem
+
+    problem = ClosedLoopProblem(50 / (s * (0.02 * s + 1)), 0.5 * (s / 10 + 1) / (s / 100 + 1),
+                                makeweight(0.1, 150.0, 4.0, order=2), 1 / ((s + 1e-3) * (s + 2e-3)))
+    structure = Structure(5, 2, 1)
+    result = design(problem, structure, method="hinf")
+    assert result.gamma > 0.0
+    assert result.coefficients.internal_model_order == 1
+    assert result.coefficients.relative_degree == 2

@@ -50,6 +50,17 @@ X explicitly loses all accuracy.  Here X is never formed:
 
   with G_x = G_u - (phi - R21/R22) G_w and F_w = phi - R21/R22: no inverse of U1.
 
+A feasible verdict also needs the closed loop to be stable: a stabilising X >= 0
+makes every controller of the level-1 family stabilising (Zhou, Doyle & Glover,
+ch. 16), so finite poles of (A U1 + B2 G_x, U1) in the closed right half-plane
+mean that the deflating subspace was computed inaccurately, and the verdict is
+"unstable closed loop", not certain.  Measured on a random problem with a control-effort row
+of ||D12|| = 3e-9 (Omega(5, 3, 2), gamma near 8e-8): with OpenBLAS's Haswell
+kernels the unscaled pencil accepted every gamma from 0.68 to 1.0 times the
+optimum with a margin of -3e-16 (a "near-kernel") and closed loops with poles up to
++760; the test with u scaled to ||D12|| = 1 accepted them with stable loops, on
+every kernel alike.
+
 The central controller has F_w = -R21/R22 = -(D12'D12)^-1 D12'D11, which is 0 when
 D12'D11 = 0: then Y is strictly proper and Q = P~ Y has relative degree rel(P~) + 1.
 """
@@ -130,7 +141,8 @@ class RiccatiTest:
         ``certain`` is what makes gamma an upper bound).
     reason : str
         "feasible", "feedthrough condition", "imaginary-axis eigenvalues",
-        "X not positive semidefinite", "at the boundary" or "QZ reordering failed".
+        "X not positive semidefinite", "at the boundary", "unstable closed loop" or
+        "QZ reordering failed".
     margin : float
         lambda_min(U1'U2) / ||U1'U2|| (nan when the pencil test failed first).  A
         feasible verdict can have a margin inside the noise band when X has a
@@ -288,4 +300,18 @@ def _single_test(plant: PlantMatrices, central: bool, balance: bool, input_scale
         e=u1, a=a @ u1 + b2 @ g_x, b=b1 + b2 * shift, c=plant.cv @ u1 + dv * g_x,
         d=float(dv * shift), frequency_scale=plant.frequency_scale,
     )
+    if not _internally_stable(descriptor):
+        # a stabilising X >= 0 makes the level-1 controller stabilising: an unstable
+        # closed loop shows that this pencil's subspace was computed inaccurately
+        return _failure(plant.gamma, "unstable closed loop", False, margin)
     return RiccatiTest(plant.gamma, True, True, "feasible", margin, descriptor)
+
+
+def _internally_stable(descriptor: DescriptorFilter) -> bool:
+    """Whether every finite pole of the closed loop (a, e) lies in the open left half-plane."""
+    try:
+        poles = scipy.linalg.eigvals(descriptor.a, descriptor.e, check_finite=False)
+    except (ValueError, np.linalg.LinAlgError):
+        return False
+    poles = poles[np.isfinite(poles)]
+    return bool(np.all(poles.real < 0.0))
