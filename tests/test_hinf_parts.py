@@ -17,7 +17,7 @@ import scipy.linalg
 from qconvex import InnerLoopProblem, InvalidStructureError, Structure, integral_weight, makeweight
 from qconvex.hinf.generalized_plant import build_generalized_plant
 from qconvex.hinf.internal_model import (CandidateError, FilterRoots, filter_roots, integrator_filter,
-                                         regularised_filter)
+                                         nearest_conjugate_closed, regularised_filter)
 from qconvex.hinf.pseudo_plant import (default_pseudo_plant, inverse_magnitude,
                                        pseudo_plant_relative_degree, validate_pseudo_plant)
 from qconvex.hinf.riccati import RICCATI_NOISE, DescriptorFilter, riccati_test
@@ -196,15 +196,44 @@ def test_regularised_filter_keeps_every_zero_of_the_sensitivity():
     assert result.internal_model_order == -1
 
 
-def test_integrator_filter_rejects_a_split_conjugate_pair():
+def test_integrator_filter_does_not_split_a_conjugate_pair():
     m = np.poly([-4.0])
     n = np.polyadd(np.poly([-1.0 + 0.1j, -1.0 - 0.1j, -3.0]).real, m)
     roots = _roots_of(m, n)
-    # q + 1 = 1 zero nearest the origin would take one root of the pair only
+    # the q + 1 = 1 zero nearest the origin would be one root of the pair: the real
+    # zero is moved instead, and the pair stays in R = (s + 0.5)^2 + 0.01
     close = FilterRoots(roots.poles, roots.zeros,
                         np.array([-0.5 + 0.1j, -0.5 - 0.1j, -3.0]), roots.gain, 1.0)
-    with pytest.raises(CandidateError, match="conjugation"):
-        integrator_filter(close, 0)
+    result, moved = integrator_filter(close, 0)
+    assert moved.tolist() == [-3.0]
+    expected = np.polyadd(np.concatenate([np.poly([-0.5 + 0.1j, -0.5 - 0.1j]).real, [0.0]]), m)
+    assert np.allclose(result.denominator, expected[::-1] / expected[-1], rtol=1e-12)
+    assert result.internal_model_order == 0
+
+
+@pytest.mark.parametrize("count, expected", [
+    (1, [-2e-9]),                                   # the real root, not half of the pair
+    (2, [-1e-9 + 1e-9j, -1e-9 - 1e-9j]),            # the pair, nearer than the second real root
+    (3, [-2e-9, -1e-9 + 1e-9j, -1e-9 - 1e-9j]),
+    (4, [-2e-9, -1e-9 + 1e-9j, -1e-9 - 1e-9j, -5.0]),
+])
+def test_nearest_conjugate_closed_takes_real_roots_and_pairs_whole(count, expected):
+    roots = np.array([-5.0, -1e-9 + 1e-9j, -2e-9, -1e-9 - 1e-9j, -7.0 + 1j, -7.0 - 1j])
+    chosen, rest = nearest_conjugate_closed(roots, count)
+    assert sorted(chosen.tolist(), key=lambda z: (z.real, z.imag)) == \
+        sorted(expected, key=lambda z: (z.real, z.imag))
+    assert chosen.size + rest.size == roots.size
+    assert sorted(chosen.tolist(), key=lambda z: (z.real, z.imag)) == \
+        sorted(np.conj(chosen).tolist(), key=lambda z: (z.real, z.imag))
+
+
+@pytest.mark.parametrize("roots, count, message", [
+    (np.array([-1.0 + 1j, -1.0 - 1j, -2.0 + 1j, -2.0 - 1j]), 1, "no conjugate-closed set of 1"),
+    (np.array([-1.0 + 1j, -2.0 - 1j]), 2, "not closed under conjugation"),
+])
+def test_nearest_conjugate_closed_rejects_impossible_sets(roots, count, message):
+    with pytest.raises(CandidateError, match=message):
+        nearest_conjugate_closed(roots, count)
 
 
 def test_default_pseudo_plant_and_its_inverse():

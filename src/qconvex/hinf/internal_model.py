@@ -14,7 +14,8 @@ so the filter becomes
 whose sensitivity numerator N - M = s^(q+1) R has exact zero coefficients of
 order 0..q: a_i = b_i holds exactly for i <= q (7), and the relative degree is
 deg(M + s^(q+1) R) - deg M, exactly.  Here M is built from the zeros and gain of Q
-and R from the zeros of 1 - Q other than the q + 1 nearest s = 0; the polynomials are
+and R from the zeros of 1 - Q other than the q + 1 nearest s = 0 (taken as a
+conjugate-closed set: real zeros and complex pairs whole); the polynomials are
 formed in the scaled variable s' = s / w0 and assembled with
 :func:`qconvex.make_q_filter`.
 
@@ -40,7 +41,7 @@ from ..structure import Structure
 from .riccati import DescriptorFilter
 
 __all__ = ["FilterRoots", "CandidateError", "filter_roots", "integrator_filter",
-           "regularised_filter", "CANCELLATION_TOLERANCE"]
+           "regularised_filter", "nearest_conjugate_closed", "CANCELLATION_TOLERANCE"]
 
 #: Relative distance below which a zero of Q and a zero of 1 - Q are one common
 #: factor of M and N - M (a pole-zero cancellation in Q) and are removed together.
@@ -59,6 +60,8 @@ GAIN_POINT = 1j
 #: measured 1.4e-6..1.1e-5 on random problems whose candidates then verified at
 #: 93-99.96 % of the Riccati claim; every candidate is verified by the evaluator.
 GAIN_REALNESS_TOLERANCE = 1e-3
+#: Points of the fallback search for a consistent gain (see ``_gain``).
+GAIN_SAMPLES = 25
 
 
 class CandidateError(Exception):
@@ -148,13 +151,43 @@ def filter_roots(descriptor: DescriptorFilter, relative_degree: int) -> FilterRo
         )
     zeros = zeros[np.argsort(np.abs(zeros))][:expected]
     zeros = _conjugate_closed(zeros)
-    value = (c @ np.linalg.solve(GAIN_POINT * e - a, b))[0, 0]
-    gain = value * np.prod(GAIN_POINT - poles) / np.prod(GAIN_POINT - zeros)
+    gain = _gain(descriptor, poles, zeros)
     if not abs(gain.imag) <= GAIN_REALNESS_TOLERANCE * abs(gain):
         raise CandidateError(f"the gain of Q is not real (relative imaginary part "
                              f"{abs(gain.imag) / abs(gain):.2e}): inconsistent roots")
     return FilterRoots(poles, zeros, sensitivity_zeros, float(gain.real),
                        descriptor.frequency_scale)
+
+
+def _gain(descriptor: DescriptorFilter, poles: NDArray, zeros: NDArray) -> complex:
+    """gain = Q(s') prod(s' - p) / prod(s' - z), at the most consistent of several points.
+
+    First at s' = GAIN_POINT; if its imaginary part exceeds the tolerance, at points
+    s' = j 10^m spread over the poles' band, keeping the one with the smallest relative
+    imaginary part.  (Measured on random problems with rel(P~) = 3: the solve at s' = j
+    had a condition number of 1.7e15 and the gain an imaginary part of 1.6 %; at
+    s' = 1e4 j, 2e-7.)
+    """
+    e, a, b, c = descriptor.e, descriptor.a, descriptor.b, descriptor.c
+
+    def at(point: complex) -> complex:
+        value = (c @ np.linalg.solve(point * e - a, b))[0, 0]
+        return complex(value * np.prod(point - poles) / np.prod(point - zeros))
+
+    gain = at(GAIN_POINT)
+    if abs(gain.imag) <= GAIN_REALNESS_TOLERANCE * abs(gain):
+        return gain
+    magnitudes = np.abs(poles[poles != 0])
+    low, high = np.log10(magnitudes.min()) - 1.0, np.log10(magnitudes.max()) + 1.0
+    for exponent in np.linspace(low, high, GAIN_SAMPLES):
+        try:
+            other = at(1j * 10.0**exponent)
+        except np.linalg.LinAlgError:
+            continue
+        if np.isfinite(other) and abs(other) > 0 and \
+                abs(other.imag) / abs(other) < abs(gain.imag) / abs(gain):
+            gain = other
+    return gain
 
 
 def _conjugate_closed(roots: NDArray) -> NDArray:
@@ -164,6 +197,81 @@ def _conjugate_closed(roots: NDArray) -> NDArray:
     if np.any(np.abs(polynomial.imag) > REALNESS_TOLERANCE * np.maximum(np.abs(polynomial.real), 1.0)):
         raise CandidateError("a root set of Q is not closed under conjugation")
     return roots
+
+
+def _conjugate_groups(roots: NDArray) -> list[NDArray]:
+    """Split a conjugate-closed root set into real roots and conjugate pairs."""
+    roots = np.asarray(roots, dtype=complex)
+    scale = np.maximum(np.abs(roots), np.finfo(float).tiny)
+    real = np.abs(roots.imag) <= REALNESS_TOLERANCE * scale
+    groups = [np.array([complex(root.real)]) for root in roots[real]]
+    upper = [root for root in roots[~real] if root.imag > 0]
+    lower = [root for root in roots[~real] if root.imag < 0]
+    for root in upper:
+        if not lower:
+            raise CandidateError("a root set of Q is not closed under conjugation")
+        distances = np.abs(np.asarray(lower) - np.conj(root))
+        match = int(np.argmin(distances))
+        if distances[match] > REALNESS_TOLERANCE * max(abs(root), 1.0):
+            raise CandidateError("a root set of Q is not closed under conjugation")
+        partner = lower.pop(match)
+        groups.append(np.array([root, partner]))
+    if lower:
+        raise CandidateError("a root set of Q is not closed under conjugation")
+    return groups
+
+
+def nearest_conjugate_closed(roots: NDArray, count: int) -> tuple[NDArray, NDArray]:
+    """The ``count`` roots nearest s = 0 that form a conjugate-closed set, and the rest.
+
+    The q + 1 zeros of 1 - Q that (10) moves to s = 0 must be closed under
+    conjugation, or M + s^(q+1) R is not real.  Taking the q + 1 smallest zeros splits
+    a complex pair whenever the pair straddles the cut (measured on closed loops whose
+    derived W_C has no integrators, and on clusters of q + 1 roots near -lambda that
+    rounding breaks into a ring).  Here real roots and pairs are taken whole: of the
+    sets of exactly ``count`` roots built from them, the one whose farthest root is
+    nearest s = 0 (ties: the smaller sum of magnitudes).
+
+    Parameters
+    ----------
+    roots : ndarray
+        A conjugate-closed root set.
+    count : int
+        How many roots to take (q + 1).
+
+    Returns
+    -------
+    chosen, rest : ndarray
+
+    Raises
+    ------
+    CandidateError
+        If the roots are not closed under conjugation, or no conjugate-closed subset
+        of ``count`` roots exists (every root is complex and ``count`` is odd).
+    """
+    groups = sorted(_conjugate_groups(roots), key=lambda group: float(np.abs(group[0])))
+    sizes = [group.size for group in groups]
+    # best[i][c]: (farthest, total, chosen indices) over groups[:i] with c roots
+    best: list[dict[int, tuple[float, float, tuple[int, ...]]]] = [{0: (0.0, 0.0, ())}]
+    for index, group in enumerate(groups):
+        magnitude = float(np.abs(group[0]))
+        layer = dict(best[-1])
+        for taken, (farthest, total, chosen) in best[-1].items():
+            grown = taken + sizes[index]
+            if grown > count:
+                continue
+            candidate = (max(farthest, magnitude), total + sizes[index] * magnitude, chosen + (index,))
+            if grown not in layer or candidate[:2] < layer[grown][:2]:
+                layer[grown] = candidate
+        best.append(layer)
+    if count not in best[-1]:
+        raise CandidateError(f"no conjugate-closed set of {count} zeros of 1 - Q exists "
+                             "(every zero is complex)")
+    chosen = set(best[-1][count][2])
+    picked = [groups[i] for i in range(len(groups)) if i in chosen]
+    rest = [groups[i] for i in range(len(groups)) if i not in chosen]
+    empty = np.zeros(0, dtype=complex)
+    return (np.concatenate(picked) if picked else empty, np.concatenate(rest) if rest else empty)
 
 
 def _real_polynomial(roots: NDArray) -> NDArray[np.float64]:
@@ -199,6 +307,8 @@ def _ascending(descending: NDArray, frequency_scale: float) -> NDArray[np.float6
 def integrator_filter(roots: FilterRoots, internal_model_order: int) -> tuple[FilterCoefficients, NDArray]:
     """The filter (10'): the q + 1 zeros of 1 - Q nearest s = 0 moved to s = 0.
 
+    The moved zeros are a conjugate-closed set (:func:`nearest_conjugate_closed`).
+
     Parameters
     ----------
     roots : FilterRoots
@@ -221,10 +331,7 @@ def integrator_filter(roots: FilterRoots, internal_model_order: int) -> tuple[Fi
         filter is degenerate.
     """
     q = internal_model_order
-    order = np.argsort(np.abs(roots.sensitivity_zeros))
-    moved = roots.sensitivity_zeros[order[:q + 1]]
-    kept = roots.sensitivity_zeros[order[q + 1:]]
-    _conjugate_closed(moved)
+    moved, kept = nearest_conjugate_closed(roots.sensitivity_zeros, q + 1)
     zeros, kept, _ = _cancel_common(roots.zeros, kept)
     numerator = roots.gain * _real_polynomial(zeros)
     remainder = _real_polynomial(kept)

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import control
 import numpy as np
 
 from ..errors import InvalidStructureError, SolverError
@@ -58,7 +59,7 @@ __all__ = [
     "setup_synthesis",
     "synthesize",
     "REGULARISATION_RATIO",
-    "EFFORT_CORNER_RATIO",
+    "EFFORT_INFLUENCE",
     "INTERNAL_MODELS",
 ]
 
@@ -68,20 +69,32 @@ __all__ = [
 #: 5.1e-4 for ratios 1e-2, 1e-3, 1e-4, 1e-5, and 4.9e-4 at 1e-6 and 1e-7 (the rest
 #: is the backoff); the Riccati verdicts stayed consistent throughout.
 REGULARISATION_RATIO = 1e-5
-#: The control-effort row eps u reaches |W_TD| at EFFORT_CORNER_RATIO times the
-#: highest characteristic frequency.  Measured on the delay-free two-inertia joint
-#: (W_TD proper, so P~ had relative degree k - 1 and the row was needed; q = 2): at
-#: this ratio (eps = 1.5e-4) the Riccati claim was 0.065 % below the certified bound
-#: and the verified gamma 0.025 % below the best seen (eps = 1e-7), whose filter
-#: however had its fastest pole at 4e8 rad/s instead of 1.8e6 rad/s; eps = 1e-2
-#: cost 4 %.  The current joint's W_TD is improper by k and needs no row.
-EFFORT_CORNER_RATIO = 1e3
+#: The control-effort row eps |u| = eps |P~^-1 Q| weighs at most EFFORT_INFLUENCE times
+#: |W_TD Q| at every frequency of the band (from a hundredth of the lowest to the
+#: highest characteristic frequency): eps = EFFORT_INFLUENCE min |W_TD / P~^-1| there,
+#: the largest eps (the best conditioned Riccati pencil) that keeps the row negligible.
+#: History: the row first reached |W_TD| at a fixed 1e3 times the highest corner.
+#: Measured then on the delay-free two-inertia joint (rel(P~) = 1, q = 2): eps = 1.5e-4,
+#: the Riccati claim 0.065 % below the certified bound; eps = 1e-7 gave a filter with a
+#: pole at 4e8 rad/s, eps = 1e-2 cost 4 %.  For rel(P~) = 3 that corner gave eps = 1e-15
+#: on random problems (R22 = eps^2 lost next to R11: false InfeasibleErrors down to
+#: gamma = 1e-34, unstable and complex-gain candidates); a corner at 1e3^(1/rel(P~))
+#: times the highest one made eps = 2.6 where |W_TD(0)| = 1e-3, and the row, not W_TD,
+#: then bounded |Q(0)| = 1 (a verified gamma 8 times below the SOCP's).
+EFFORT_INFLUENCE = 1e-3
+#: Points of the log grid on which the minimum defining eps is taken.
+_EFFORT_GRID_POINTS = 400
 #: Growth of the backoff from one candidate to the next.  Measured (q = 2, k = 1):
 #: the verified gamma first rises with the backoff (the runaway pole of Q comes
 #: down from ~1e7 rad/s) and then falls with it; tenfold steps overshot the peak.
 BACKOFF_GROWTH = math.sqrt(10.0)
 #: Internal-model treatments: (10) with integrators, or the regularised Q of (8).
 INTERNAL_MODELS = ("integrators", "regularised")
+#: mu of the integral factors (s + mu) / s added to a W_C with fewer than q + 1
+#: integrators, as a fraction of the first 0 dB crossing of W_TD (above which |Q|
+#: must fall below one, so the bandwidth of Q lies below it).  Below mu the factor
+#: asks |1 - Q| to fall like w^(q+1), which the internal model (7) gives anyway.
+INTEGRATOR_ZERO_RATIO = 1e-3
 #: Points of the log grid used to locate the 0 dB crossing of W_TD (initial gamma).
 _CROSSING_GRID_POINTS = 400
 
@@ -195,6 +208,11 @@ class SynthesisSetup:
         "integrators" ((10)) or "regularised".
     initial_gamma : float
         Where the bracket search starts.
+    added_integrators : int
+        Integral factors (s + mu) / s given to W_C for the synthesis only, so that it
+        carries the q + 1 that (10) needs (0 when W_C has them).
+    integrator_zero : float or None
+        mu (rad/s) of those factors (None when none were added).
     """
 
     plant: GeneralizedPlant
@@ -203,6 +221,8 @@ class SynthesisSetup:
     internal_model_order: int
     internal_model: str
     initial_gamma: float
+    added_integrators: int = 0
+    integrator_zero: float | None = None
 
 
 @dataclass(frozen=True)
@@ -254,16 +274,21 @@ def _frequency_scale(problem: InnerLoopProblem) -> float:
     return float(np.exp(np.mean(np.log(corners))))
 
 
+def _robustness_crossing(problem: InnerLoopProblem, w0: float) -> float:
+    """The first 0 dB crossing of |W_TD| on a log grid of the problem's band (w0 if none)."""
+    low, high = problem.frequency_band(2.0)
+    omega = np.logspace(np.log10(low), np.log10(high), _CROSSING_GRID_POINTS)
+    above = np.flatnonzero(np.abs(problem.robustness.response(omega)) >= 1.0)
+    return float(omega[above[0]]) if above.size else w0
+
+
 def _initial_gamma(problem: InnerLoopProblem, w0: float) -> float:
     """1 / |W_C(j w_t)| at the first 0 dB crossing w_t of W_TD (w0 if none).
 
     Problem (29) forces |Q| < 1 where |W_TD| > 1, so there |1 - Q| is of order one
     and gamma of order 1 / |W_C|: a starting point within a decade or two.
     """
-    low, high = problem.frequency_band(2.0)
-    omega = np.logspace(np.log10(low), np.log10(high), _CROSSING_GRID_POINTS)
-    above = np.flatnonzero(np.abs(problem.robustness.response(omega)) >= 1.0)
-    crossing = float(omega[above[0]]) if above.size else w0
+    crossing = _robustness_crossing(problem, w0)
     performance = abs(problem.performance.response(np.array([crossing]))[0])
     if not (np.isfinite(performance) and performance > 0):
         return 1.0
@@ -271,13 +296,12 @@ def _initial_gamma(problem: InnerLoopProblem, w0: float) -> float:
 
 
 def _control_effort(problem: InnerLoopProblem, pseudo_plant: PseudoPlant) -> float:
-    """eps with eps |P~^-1(j w_eps)| = max(|W_TD(j w_top)|, |W_TD(j w_eps)|)."""
+    """eps = EFFORT_INFLUENCE min |W_TD(jw)| / |P~^-1(jw)| over the band (see the constant)."""
     corners = problem.characteristic_frequencies()
-    top = float(corners[-1]) if corners.size else 1.0
-    corner = EFFORT_CORNER_RATIO * top
-    level = max(abs(problem.robustness.response(np.array([top]))[0]),
-                abs(problem.robustness.response(np.array([corner]))[0]))
-    return float(level / inverse_magnitude(pseudo_plant, np.array([corner]))[0])
+    low, top = (float(corners[0]) / 100.0, float(corners[-1])) if corners.size else (0.01, 1.0)
+    omega = np.logspace(np.log10(low), np.log10(top), _EFFORT_GRID_POINTS)
+    ratio = np.abs(problem.robustness.response(omega)) / inverse_magnitude(pseudo_plant, omega)
+    return float(EFFORT_INFLUENCE * np.min(ratio))
 
 
 def setup_synthesis(
@@ -308,7 +332,7 @@ def setup_synthesis(
     regularisation : float, optional
         lambda of (8) (rad/s); default REGULARISATION_RATIO x lowest corner.
     control_effort : float, optional
-        eps; default from EFFORT_CORNER_RATIO when W_TD P~ is strictly proper, else 0.
+        eps; default from EFFORT_INFLUENCE when W_TD P~ is strictly proper, else 0.
     frequency_scale : float, optional
         w0 (rad/s); default: geometric mean of the characteristic frequencies.
     internal_model : {"integrators", "regularised"}
@@ -316,11 +340,19 @@ def setup_synthesis(
     gamma_bracket : tuple of float, optional
         Initial guess; its geometric mean starts the search.
 
+    Notes
+    -----
+    Under the (10) treatment a W_C with r < q + 1 integrators (a low-pass weight, or
+    a weight fitted to the bound (27)) gets q + 1 - r integral factors (s + mu) / s
+    for the synthesis, mu = INTEGRATOR_ZERO_RATIO times the first 0 dB crossing of
+    W_TD: without them the pseudo controller has no poles near s = 0 for (10) to
+    move.  The candidates are verified, and the certified bound computed, on the
+    user's W_C.
+
     Raises
     ------
     InvalidStructureError
-        For an unusable pseudo plant, or W_C with 0 < r < q + 1 integrators under
-        the (10) treatment.
+        For an unusable pseudo plant.
     InvalidWeightError
         For frequency-data weights.
     ValueError
@@ -330,20 +362,22 @@ def setup_synthesis(
     k, q = structure.relative_degree, structure.internal_model_order
     if internal_model not in INTERNAL_MODELS:
         raise ValueError(f"internal_model must be one of {INTERNAL_MODELS}, got {internal_model!r}")
-    r = performance.integrators
-    if internal_model == "integrators" and 0 < r < q + 1:
-        raise InvalidStructureError(
-            f"W_C has {r} integrator(s) but {structure} needs q + 1 = {q + 1}: (10) turns the "
-            "regularised integrators of W_C into the q + 1 zeros of 1 - Q at s = 0, so W_C "
-            f"must carry q + 1 integral factors; use integral_weight({q}, ...) or q = {r - 1}"
-        )
     w0 = _positive("frequency_scale", frequency_scale) if frequency_scale is not None \
         else _frequency_scale(problem)
+    added = q + 1 - performance.integrators if internal_model == "integrators" else 0
+    mu = None
+    if added > 0:
+        # (10) turns the regularised integrators of W_C into the q + 1 zeros of 1 - Q at
+        # s = 0: a W_C with fewer gets the missing ones as (s + mu) / s for the synthesis
+        mu = INTEGRATOR_ZERO_RATIO * _robustness_crossing(problem, w0)
+        problem = _with_integral_factors(problem, added, mu)
+        performance, robustness = rational_weights(problem)
+    r = performance.integrators
     corners = problem.characteristic_frequencies()
     lowest = float(corners[0]) if corners.size else w0
     lam = _positive("regularisation", regularisation) if regularisation is not None \
         else REGULARISATION_RATIO * lowest
-    performance_biproper = performance.excess == 0 and performance.integrators == 0
+    performance_biproper = performance.excess == 0  # W_C(inf) != 0, integrators or not
     if pseudo_plant is None:
         kp, central = pseudo_plant_relative_degree(k, robustness.excess, performance_biproper)
         pole = _positive("pseudo_plant_pole", pseudo_plant_pole) if pseudo_plant_pole is not None else w0
@@ -377,7 +411,19 @@ def setup_synthesis(
         initial = math.sqrt(low * high)
     else:
         initial = _initial_gamma(problem, w0)
-    return SynthesisSetup(plant, central, k, q, internal_model, initial)
+    return SynthesisSetup(plant, central, k, q, internal_model, initial, max(added, 0), mu)
+
+
+def _with_integral_factors(problem: InnerLoopProblem, count: int, zero: float) -> InnerLoopProblem:
+    """The problem with W_C multiplied by ((s + zero) / s)^count (for the synthesis only).
+
+    The factor is at least one at every frequency and tends to one above ``zero``, so a
+    filter feasible for the augmented problem at gamma is feasible for the original one
+    at gamma too; the returned filter is verified on the original problem.
+    """
+    s = control.tf("s")
+    factor = ((s + zero) / s) ** count
+    return InnerLoopProblem(problem.performance.system * factor, problem.robustness_weight)
 
 
 def _positive(name: str, value: float) -> float:
@@ -560,9 +606,10 @@ def _relaxed_plant(problem: InnerLoopProblem, setup: SynthesisSetup) -> Generali
     performance, robustness = rational_weights(problem)
     plant = setup.plant
     excess = max(robustness.excess, 0)
-    if plant.control_effort == 0.0 and plant.pseudo_plant.relative_degree == excess:
+    if plant.control_effort == 0.0 and plant.pseudo_plant.relative_degree == excess \
+            and setup.added_integrators == 0:
         return plant
-    biproper_wc = performance.excess == 0 and performance.integrators == 0
+    biproper_wc = performance.excess == 0
     if robustness.excess < 0 and not biproper_wc:
         return None  # D12 = 0 without an effort row: no certified bound
     relaxed = default_pseudo_plant(excess, plant.pseudo_plant.pole or plant.frequency_scale)
