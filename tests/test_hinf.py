@@ -20,6 +20,7 @@ from qconvex import (HinfLimit, InfeasibleError, InnerLoopProblem, InvalidStruct
                      integral_weight, makeweight)
 from qconvex.cases import load_case
 from qconvex.hinf.synthesis import REGULARISATION_RATIO
+from qconvex.evaluation import GAMMA_TOLERANCE
 from qconvex.qfilter import FilterCoefficients
 
 S = control.tf("s")
@@ -248,10 +249,19 @@ def test_reduce_order_at_the_full_order_returns_the_full_filter(joint_designs, j
     assert same.gamma == full.gamma
 
 
-def test_reduce_order_above_the_full_order_is_rejected(joint, joint_designs):
-    above = joint_designs[0].coefficients.order + 1
-    with pytest.raises(InvalidStructureError, match="nothing to reduce"):
-        design(joint.inner_loop_problem(0), Structure(above, 2, 0), method="hinf", reduce_order=True)
+@pytest.mark.parametrize("extra", [1, 3])
+def test_reduce_order_above_the_full_order_raises_the_order(joint, joint_designs, extra):
+    """n above the full order: the full-order Q with n - n_f cancelling pole-zero pairs
+    (or a refitted numerator for that denominator), never below the full-order gamma."""
+    full = joint_designs[0]
+    n = full.coefficients.order + extra
+    raised = design(joint.inner_loop_problem(0), Structure(n, 2, 0), method="hinf", reduce_order=True)
+    coefficients = raised.coefficients
+    assert (coefficients.order, coefficients.relative_degree, coefficients.internal_model_order) == (n, 2, 0)
+    assert raised.details.returned_order == n and raised.details.full_order == full.coefficients.order
+    # the evaluator's bracket is GAMMA_TOLERANCE wide: the embedding is the same filter
+    assert raised.gamma >= full.gamma * (1 - GAMMA_TOLERANCE)
+    assert raised.gamma <= raised.bracket.upper
 
 
 def test_regularised_filter_on_a_regularised_weight():
@@ -305,15 +315,25 @@ def test_time_limit_returns_quickly_with_the_status():
     assert caught.value.status is Status.TIME_LIMIT
 
 
-def test_ill_posed_internal_model_fails_fast_with_a_bracket():
-    """A low-pass W_C without integrators cannot carry q = 2 through (10)."""
-    problem = InnerLoopProblem(makeweight(100.0, 7.0, 0.5), makeweight(0.01, 150.0, 5.0))
-    start = time.perf_counter()
-    with pytest.raises(SolverError, match="no candidate passed verification") as caught:
-        design(problem, Structure(3, 1, 2), method="hinf")
-    assert time.perf_counter() - start < 2.0
-    assert caught.value.status is Status.SOLVER_FAILED
-    assert caught.value.bracket.upper is not None
+@pytest.mark.parametrize("weight_c, structure", [
+    (makeweight(100.0, 7.0, 0.5), Structure(3, 1, 2)),      # low-pass, biproper: no integrator
+    (makeweight(100.0, 7.0, 0.5), Structure(2, 1, 0)),
+    (integral_weight(0, 7.0), Structure(4, 1, 2)),          # one integrator of the three needed
+])
+def test_w_c_with_too_few_integrators_gets_them_for_the_synthesis(weight_c, structure):
+    """(10) needs q + 1 integral factors in W_C: the synthesis adds the missing ones as
+    (s + mu) / s; the filter is verified, and the bound certified, on the user's W_C,
+    and the bound holds for an independent design (the fixed-order SOCP)."""
+    problem = InnerLoopProblem(weight_c, makeweight(0.01, 150.0, 5.0))
+    result = design(problem, structure, method="hinf")
+    coefficients = result.coefficients
+    assert coefficients.relative_degree == structure.relative_degree
+    assert coefficients.internal_model_order == structure.internal_model_order
+    assert result.details.regularisation is not None
+    k, q = structure.relative_degree, structure.internal_model_order
+    socp = design(problem, Structure(k + q + 2, k, q), method="socp")
+    assert max(result.gamma, socp.gamma) <= result.bracket.upper
+    assert result.gamma >= 0.95 * socp.gamma   # the full-order filter is the better one (measured 1.0)
 
 
 def test_infeasible_robustness_bound_is_reported():
@@ -335,11 +355,6 @@ def test_frequency_data_weights_are_rejected():
     data = frequency_data_weight(omega, makeweight(0.01, 150.0, 5.0)(1j * omega))
     with pytest.raises(InvalidWeightError, match="needs rational weights"):
         design(InnerLoopProblem(integral_weight(0, 7.0), data), Structure(1, 1, 0), method="hinf")
-
-
-def test_too_few_integrators_for_q_are_rejected():
-    with pytest.raises(InvalidStructureError, match="needs q \\+ 1 = 2"):
-        design(_simple_problem(0), Structure(2, 1, 1), method="hinf")
 
 
 def test_zero_control_effort_with_a_strictly_proper_w_td_p_is_rejected():

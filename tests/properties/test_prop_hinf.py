@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from qconvex import design
-from qconvex.errors import InvalidStructureError, SolverError, TimeLimitError
+from qconvex.errors import SolverError, TimeLimitError
 
 from checks import check_design, check_search_error, check_time, log, run
 from strategies import examples, inner_loop_cases
@@ -27,19 +27,42 @@ def test_hinf_designs_on_random_problems(case, reduce_order, time_limit):
     log("hinf", "hinf", case, outcome, time_limit=time_limit, reduce_order=reduce_order)
     if outcome.error is not None:
         check_time(outcome, time_limit)
-        if reduce_order and isinstance(outcome.error, InvalidStructureError):
-            # documented: a full-order Q of order below n has nothing to reduce
-            assert "nothing to reduce" in str(outcome.error)
-            return
         # a SolverError carries the certified bracket: the synthesis found no candidate
-        # that survives verification (clustered roots of a full-order Q over many decades)
+        # that survives verification (see FAILURES.md for the remaining class)
         check_search_error(outcome, time_limit, (TimeLimitError, SolverError))
         return
     result = outcome.result
     full_order = result.details.full_order
+    # with reduce_order the filter has the structure's n, below or above the full order
     check_design(case, outcome, time_limit, honours_order=reduce_order)
     if not reduce_order:
         assert result.coefficients.order == full_order
     if result.details.relaxed_upper is not None:
         # the certified bound holds for the full-order filter too
         assert result.details.full_order_gamma <= result.details.relaxed_upper * (1 + 1e-6)
+
+
+@settings(max_examples=examples(6))
+@given(case=inner_loop_cases(hinf=True))
+def test_hinf_limit_succeeds_wherever_the_hinf_design_does(case):
+    """hinf_limit(problem, k, q) is the full-order design of Omega(k + q, k, q): it
+    succeeds on every problem the route designs, with the same verified figure, and
+    its certified bound covers the route's design."""
+    from qconvex import hinf_limit
+
+    k, q = case.structure.relative_degree, case.structure.internal_model_order
+    outcome = run(design, case.problem, case.structure, method="hinf")
+    log("hinf_limit", "hinf", case, outcome)
+    if outcome.error is not None:
+        return
+    limit = run(hinf_limit, case.problem, k, q)
+    log("hinf_limit", "hinf_limit", case, limit)
+    assert limit.error is None, f"hinf_limit failed where design succeeded: {limit.error}"
+    assert limit.result.gamma == outcome.result.gamma
+    if limit.result.upper_certified:
+        assert outcome.result.gamma <= limit.result.upper * (1 + 1e-6)
+    # the default q is (integrators of W_C) - 1, at least 0: on a W_C without
+    # integrators that is q = 0, a structure the synthesis must carry as well
+    default = run(hinf_limit, case.problem, k)
+    log("hinf_limit", "hinf_limit default q", case, default)
+    assert default.error is None, f"hinf_limit(problem, {k}) failed: {default.error}"

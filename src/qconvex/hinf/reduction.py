@@ -30,6 +30,15 @@ magnitude on a grid is a convex Chebyshev problem, solved approximately by
 Lawson's iteration (iteratively reweighted least squares).  The weight gamma of the
 W_C row is taken from REDUCTION_WEIGHTS times the full-order verified gamma.
 
+Orders above the full order
+---------------------------
+A filter of Omega(n_f, k, q) is the limit of filters of Omega(n, k, q), n > n_f, in
+which n - n_f poles and zeros cancel.  :func:`raise_order` multiplies M and N of the
+full-order Q by (1 + s / p)^(n - n_f) with p far above the band (N - M keeps its
+q + 1 zeros at s = 0 and the relative degree stays k), and refits the numerator for
+that denominator as above; the best verified of these is returned, so the raised
+filter is never worse than the full-order one.
+
 Selection
 ---------
 Candidates are ranked by the gamma of (29) on the fit grid
@@ -56,7 +65,8 @@ from ..qfilter import FilterCoefficients, make_q_filter
 from ..structure import Structure
 from .internal_model import CandidateError
 
-__all__ = ["ReducedFilter", "reduce_filter", "balanced_denominator", "REDUCTION_WEIGHTS"]
+__all__ = ["ReducedFilter", "reduce_filter", "raise_order", "balanced_denominator",
+           "REDUCTION_WEIGHTS", "RAISED_POLE_RATIO"]
 
 #: Multiples of the full-order gamma used as the weight of the W_C row in the fit.
 REDUCTION_WEIGHTS = (1.0, 0.1, 0.01)
@@ -75,6 +85,9 @@ ALPHA_REFINE_STEPS = 20
 VERIFIED_CANDIDATES = 4
 #: Pole sets tried.
 POLE_SETS = ("balanced truncation", "butterworth")
+#: The poles added by :func:`raise_order` sit at this multiple of the larger of the
+#: fastest pole of the full-order Q and the highest characteristic frequency.
+RAISED_POLE_RATIO = 1e2
 
 
 @dataclass(frozen=True)
@@ -88,11 +101,13 @@ class ReducedFilter:
     gamma : float
         Its verified gamma (0 if no candidate is feasible).
     hankel_singular_values : tuple of float
-        Hankel singular values of the full-order Q (scaled realisation).
+        Hankel singular values of the full-order Q (scaled realisation); empty for
+        :func:`raise_order`.
     pole_set : str
-        "balanced truncation" or "butterworth".
+        "balanced truncation", "butterworth" or, from :func:`raise_order`,
+        "full order + cancelling pairs" or "full order + added poles" (refitted).
     pole_scale : float
-        alpha.
+        alpha (for :func:`raise_order`: the added poles' frequency p / w0).
     fit_weight : float
         The gamma of the W_C row in the fit of the chosen filter.
     """
@@ -291,4 +306,62 @@ def reduce_filter(problem: InnerLoopProblem, full: FilterCoefficients, full_gamm
         if best is None or gamma > best.gamma:
             best = ReducedFilter(candidate, gamma, tuple(float(v) for v in hsv), pole_set, alpha, weight)
     assert best is not None
+    return best
+
+
+def raise_order(problem: InnerLoopProblem, full: FilterCoefficients, full_gamma: float,
+                structure: Structure, deadline: Deadline | None = None) -> ReducedFilter:
+    """A filter of the larger order n from the full-order Q (see the module docstring).
+
+    Parameters
+    ----------
+    problem : InnerLoopProblem
+    full : FilterCoefficients
+        The verified full-order filter (order n_f < n).
+    full_gamma : float
+        Its verified gamma.
+    structure : Structure
+        Omega(n, k, q) of the result, with the full filter's k and q.
+    deadline : Deadline, optional
+        Stops the numerator refits (the exact embedding is always returned).
+
+    Returns
+    -------
+    ReducedFilter
+        The better verified of the embedding M c / N c, c = (1 + s/p)^(n - n_f), whose
+        gamma is the full-order one, and the refits of the numerator for N c.
+    """
+    extra = structure.order - full.order
+    if extra <= 0:
+        raise ValueError(f"raise_order needs n > {full.order}, got {structure}")
+    w0 = full.frequency_scale
+    corners = problem.characteristic_frequencies()
+    fastest = max(float(np.max(np.abs(full.poles()))), float(corners[-1]) if corners.size else w0)
+    pole = RAISED_POLE_RATIO * fastest
+    factor = np.ones(1)
+    for _ in range(extra):
+        factor = np.convolve(factor, [1.0, 1.0 / pole])
+    q = structure.internal_model_order
+    denominator = np.convolve(full.denominator, factor)
+    numerator = np.convolve(full.numerator, factor)
+    embedded = make_q_filter(denominator, numerator[q + 1:], structure)
+    best = ReducedFilter(embedded, candidate_gamma(problem, embedded), (),
+                         "full order + cancelling pairs", pole / w0, full_gamma)
+    omega = frequency_grid(problem, points=FIT_GRID_POINTS, include=np.abs(full.poles()))
+    scaled = denominator * w0 ** np.arange(denominator.size)
+    scaled = scaled / scaled[-1]
+    try:
+        for factor_gamma in REDUCTION_WEIGHTS:
+            if deadline is not None:
+                deadline.check()
+            try:
+                candidate = fit_numerator(problem, scaled, structure, w0, factor_gamma * full_gamma, omega)
+            except ValueError:
+                continue
+            gamma = candidate_gamma(problem, candidate)
+            if gamma > best.gamma:
+                best = ReducedFilter(candidate, gamma, (), "full order + added poles", pole / w0,
+                                     factor_gamma * full_gamma)
+    except DeadlineExpired:
+        pass
     return best

@@ -12,8 +12,14 @@ What the returned filter honours
   (a_i = b_i bit for bit, by (10'), see :mod:`qconvex.hinf.internal_model`);
 * **not** the order n by default: the synthesised Q has the order of the
   generalised plant (order(P~) + order(W_C) + order(W_TD), after cancellations),
-  as in the paper.  With ``reduce_order=True`` it is reduced to order n
-  (:mod:`qconvex.hinf.reduction`) and re-verified.
+  as in the paper.  With ``reduce_order=True`` it is brought to order n
+  (:mod:`qconvex.hinf.reduction`: reduced when n is below the full order, raised by
+  cancelling pole-zero pairs and a refitted numerator when n is above it) and
+  re-verified.
+* W_C with fewer than q + 1 integrators (a low-pass weight, a fitted weight) is
+  given the missing integral factors (s + mu) / s for the synthesis only
+  (:func:`qconvex.hinf.synthesis.setup_synthesis`); the filter is verified on the
+  user's W_C.
 * with ``internal_model="regularised"`` the Q of the regularised problem (8) is
   returned as synthesised: its 1 - Q has zeros near -lambda instead of s = 0, so it
   does not honour q (``design.evaluation.internal_model_order`` says which q it
@@ -37,9 +43,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from ..errors import InfeasibleError, InvalidStructureError, SolverError, TimeLimitError
+from ..errors import InfeasibleError, SolverError, TimeLimitError
 from ..hinf.internal_model import CandidateError
-from ..hinf.reduction import reduce_filter
+from ..hinf.reduction import raise_order, reduce_filter
 from ..hinf.synthesis import (INTERNAL_MODELS, SearchSettings, SynthesisResult, setup_synthesis,
                               synthesize)
 from ..limits import Deadline
@@ -149,14 +155,15 @@ class HinfRoute(Route):
         (:data:`qconvex.hinf.synthesis.REGULARISATION_RATIO`).
     control_effort : float, optional
         eps of the control-effort row, needed when W_TD P~ is strictly proper; default
-        such that eps |P~^-1| reaches |W_TD| at 1e3 x the highest characteristic
-        frequency (:data:`qconvex.hinf.synthesis.EFFORT_CORNER_RATIO`).
+        such that eps |P~^-1| stays below 1e-3 |W_TD| up to the highest characteristic
+        frequency (:data:`qconvex.hinf.synthesis.EFFORT_INFLUENCE`).
     frequency_scale : float, optional
         w0 (rad/s); default: geometric mean of the characteristic frequencies.
     internal_model : {"integrators", "regularised"}, optional
         Apply (10) (default; a_i = b_i exactly for i <= q) or return the regularised Q.
     reduce_order : bool, optional
-        Return a reduction to the structure's order n (default False: full order).
+        Return a filter of the structure's order n, reduced or raised from the full
+        order (default False: the full-order filter).
     gamma_bracket : tuple of float, optional
         Initial (low, high) guess of the gamma bracket (widened when needed).
     gamma_tolerance : float, optional
@@ -267,23 +274,19 @@ class HinfRoute(Route):
         status, message = result.status, result.message
         hsv: tuple[float, ...] = ()
         pole_set, pole_scale = "", None
-        if self.reduce_order:
-            if coefficients.order < structure.order:
-                raise InvalidStructureError(
-                    f"the full-order H-infinity Q has order {coefficients.order} < n = "
-                    f"{structure.order}: nothing to reduce; ask for n <= {coefficients.order} "
-                    "or use reduce_order=False"
-                )
-            if coefficients.order > structure.order:
-                try:
-                    reduced = reduce_filter(problem, coefficients, gamma, structure, deadline)
-                except CandidateError as error:
-                    raise SolverError(f"order reduction to {structure} failed: {error}",
-                                      bracket=GammaBracket(gamma, result.certified_upper),
-                                      status=Status.SOLVER_FAILED, statistics=statistics) from error
-                hsv = reduced.hankel_singular_values
-                pole_set, pole_scale = reduced.pole_set, reduced.pole_scale
-                coefficients = reduced.filter
+        if self.reduce_order and coefficients.order != structure.order:
+            # to order n: balanced truncation below the full order, cancelling pole-zero
+            # pairs (and a refitted numerator) above it
+            change = reduce_filter if coefficients.order > structure.order else raise_order
+            try:
+                reduced = change(problem, coefficients, gamma, structure, deadline)
+            except CandidateError as error:
+                raise SolverError(f"order reduction to {structure} failed: {error}",
+                                  bracket=GammaBracket(gamma, result.certified_upper),
+                                  status=Status.SOLVER_FAILED, statistics=statistics) from error
+            hsv = reduced.hankel_singular_values
+            pole_set, pole_scale = reduced.pole_set, reduced.pole_scale
+            coefficients = reduced.filter
         notes = [message] if message else []
         if coefficients.order != structure.order:
             notes.append(f"full-order Q of order {coefficients.order}: the structure's n = "
