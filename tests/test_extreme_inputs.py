@@ -246,12 +246,18 @@ def _second_order(numerator, denominator):
 
 def test_a_missed_basin_of_the_pointwise_gamma_is_caught():
     # eight nearly coincident poles: the norm machinery certified gamma = 0.00190393
-    # while the rows give 0.00190371 at 9.67e-5 rad/s (1.2e-4 too high; the dense-grid
-    # check of the property tests failed).  The cross-check's samples lay in the other
-    # basin of the pointwise gamma (0.0019152 at 5.3e-5 rad/s) and refined only there;
-    # it now refines every basin within 5 % of the best and raises
+    # (0.0019113 with OpenBLAS's Haswell kernels) while the rows give 0.00190371 at
+    # 9.67e-5 rad/s.  The cross-check's samples lay in the other basin of the pointwise
+    # gamma (0.0019152 at 5.3e-5 rad/s) and refined only there, so the too-high figure
+    # was reported.  It now refines every basin within 5 % of the best: whatever the
+    # norm machinery computes on this realisation (it depends on the BLAS kernel), the
+    # evaluation either reports a gamma at or below the deeper basin's minimum, or
+    # raises a SolverError naming that minimum.
+    import re
+
     from qconvex.qfilter import FilterCoefficients
     from qconvex.sampled import DeltaFilter, SampledProblem, evaluate_sampled, tustin_weight
+    from qconvex.sampled import sampled_stacked_responses
 
     ts, corner = 0.14427023950489973, 6.823386941416693e-06
     weight_c = integral_weight(0, 0.025118864315095794) * _second_order(
@@ -262,5 +268,23 @@ def test_a_missed_basin_of_the_pointwise_gamma_is_caught():
     q_filter = DeltaFilter(FilterCoefficients(
         np.array([float.fromhex(x) for x in _CLUSTERED_NUMERATOR]),
         np.array([float.fromhex(x) for x in _CLUSTERED_DENOMINATOR])), ts)
-    with pytest.raises(SolverError, match=r"certified gamma 0\.0019039\d* exceeds 0\.0019037"):
-        evaluate_sampled(problem, q_filter)
+    # the pointwise gamma of (29), sampled densely over both basins: an upper bound on
+    # the true gamma at every sample, and within 1e-6 of the deeper minimum here
+    omega = np.logspace(-5.0, -3.0, 400_001)
+    rows = sampled_stacked_responses(problem, q_filter, omega)
+    a, b = np.abs(rows[0]), np.abs(rows[1])
+    pointwise = np.where(b < 1.0, np.sqrt(1.0 - b**2) / a, 0.0)
+    deepest = float(pointwise.min())
+    assert 9.0e-5 < omega[int(np.argmin(pointwise))] < 1.0e-4    # the basin the old check missed
+    try:
+        result = evaluate_sampled(problem, q_filter)
+    except SolverError as error:
+        found = re.search(r"certified gamma ([0-9.e+-]+) exceeds ([0-9.e+-]+), the gamma of \(29\) "
+                          r"at ([0-9.e+-]+) rad/s", str(error))
+        assert found, str(error)
+        certified, bound, where = (float(value) for value in found.groups())
+        assert certified > bound
+        assert bound == pytest.approx(deepest, rel=1e-6)
+        assert 9.0e-5 < where < 1.0e-4
+    else:
+        assert result.gamma <= deepest * (1 + 1e-9)

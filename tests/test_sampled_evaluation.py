@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import control
+import mpmath
 import numpy as np
 import pytest
 import slycot
@@ -120,23 +121,116 @@ def test_evaluator_against_a_dense_unit_circle_grid(ts):
     assert np.max(np.abs(a)) == pytest.approx(result.performance_norm, rel=1e-6)
 
 
-def test_norms_agree_with_ab13dd_in_discrete_time():
+def _mp_peak(magnitude, omega_grid: np.ndarray) -> float:
+    """max over w of ``magnitude(w)`` (an mpmath function): dense grid, then a stationary point."""
+    values = [float(magnitude(w)) for w in omega_grid]
+    best = int(np.argmax(values))
+    low, high = omega_grid[max(best - 1, 0)], omega_grid[min(best + 1, omega_grid.size - 1)]
+    peak = mpmath.findroot(lambda w: mpmath.diff(magnitude, w), (low + high) / 2)
+    return float(max(magnitude(peak), magnitude(mpmath.mpf(omega_grid[best]))))
+
+
+def _horner(descending, x):
+    """sum c_i x^(n-i) in the working precision of x (mpmath numbers)."""
+    value = mpmath.mpf(0)
+    for coefficient in descending:
+        value = value * x + coefficient
+    return value
+
+
+def _delta_magnitude(numerator, denominator, ts: float):
+    """|sum n_i d^i / sum d_i d^i| at d = (e^(jwTs) - 1) / Ts, in 40-digit arithmetic."""
+    num = [mpmath.mpf(float(c)) for c in numerator][::-1]
+    den = [mpmath.mpf(float(c)) for c in denominator][::-1]
+
+    def magnitude(w):
+        delta = (mpmath.exp(1j * mpmath.mpf(w) * ts) - 1) / ts
+        return abs(_horner(num, delta) / _horner(den, delta))
+    return magnitude
+
+
+def _z_magnitude(system: control.TransferFunction, ts: float):
+    """|G(e^(jwTs))| of a discrete transfer function, in 40-digit arithmetic."""
+    num = [mpmath.mpf(float(c)) for c in system.num[0][0]]
+    den = [mpmath.mpf(float(c)) for c in system.den[0][0]]
+
+    def magnitude(w):
+        z = mpmath.exp(1j * mpmath.mpf(w) * ts)
+        return abs(_horner(num, z) / _horner(den, z))
+    return magnitude
+
+
+def _balanced(system: control.StateSpace) -> control.StateSpace:
+    """The balanced realisation (SLICOT AB09AD at full order) of a stable discrete system."""
+    a, b, c, d = (np.asarray(m, dtype=float) for m in control.ssdata(system))
+    n = a.shape[0]
+    nr, a_b, b_b, c_b, _ = slycot.ab09ad("D", "B", "N", n, b.shape[1], c.shape[0], a.copy(), b.copy(),
+                                          c.copy(), nr=n, tol=0.0)
+    return control.ss(a_b[:nr, :nr], b_b[:nr], c_b[:, :nr], d, system.dt)
+
+
+def _realisation_sensitivity(system: control.StateSpace, omega: float) -> float:
+    """First-order relative change of |G(e^(jwTs))| per unit relative rounding of (A, B, C).
+
+    |dG| <= |C R| |R B| ||dA|| + |C R| ||dB|| + ||dC|| |R B|,  R = (zI - A)^-1, with
+    ||dX|| = ||X|| times the unit roundoff: the accuracy any method working on this
+    realisation can have (the condition number of the peak, not the digits of a CPU).
+    """
+    a, b, c, d = (np.asarray(m, dtype=float) for m in control.ssdata(system))
+    z = np.exp(1j * omega * system.dt)
+    resolvent = np.linalg.inv(z * np.eye(a.shape[0]) - a)
+    left, right = np.linalg.norm(c @ resolvent), np.linalg.norm(resolvent @ b)
+    value = abs((c @ resolvent @ b + d)[0, 0])
+    return (left * right * np.linalg.norm(a, 2) + left * np.linalg.norm(b) + np.linalg.norm(c) * right) / value
+
+
+@pytest.fixture()
+def forty_digits():
+    with mpmath.workdps(40):
+        yield
+
+
+@pytest.mark.usefixtures("forty_digits")
+def test_norms_agree_with_40_digit_arithmetic_and_with_ab13dd_in_discrete_time():
+    """The evaluator's q_peak, ||W_TD Q|| and ||1 - Q|| on the unit circle against the
+    same peaks in 40-digit arithmetic (mpmath, from the delta coefficients the evaluator
+    reads), and against AB13DD(dico='D') on balanced z realisations within the accuracy
+    that their conditioning allows.  (On the z-companion form AB13DD is 3.8e-6 low
+    with OpenBLAS's Haswell, Sandybridge and Prescott kernels: five poles near z = 0.93
+    make that realisation's peak 1e9 times more sensitive than its entries.)"""
     ts = HDD_TS
     problem = example_problem(ts)
     q = example_filter(ts)
     result = evaluate_sampled(problem, q)
+    grid = np.linspace(1.0, math.pi / ts, 4001)
+    coefficients = q.coefficients
+    weight = problem.robustness_weight.system
+    weight_z = _z_magnitude(weight, ts)
+    q_delta = _delta_magnitude(coefficients.numerator, coefficients.denominator, ts)
+    reference = {
+        "q_peak": _mp_peak(q_delta, grid),
+        "robustness_norm": _mp_peak(lambda w: weight_z(w) * q_delta(w), grid),
+        "sensitivity_peak": _mp_peak(_delta_magnitude(coefficients.sensitivity_numerator(),
+                                                      coefficients.denominator, ts), grid),
+    }
     q_tf = q.to_transfer_function()
-    # series of separate realisations: control.ss of the z-domain product W_TD * Q is
-    # a companion form on which AB13DD was measured 1.5 % low (0.74459 vs 0.75594)
     systems = {
         "q_peak": control.ss(q_tf),
-        "robustness_norm": control.series(control.ss(q_tf), control.ss(problem.robustness_weight.system)),
+        "robustness_norm": control.series(control.ss(q_tf), control.ss(weight)),
         "sensitivity_peak": control.ss(q.sensitivity_transfer_function()),
     }
-    for name, system in systems.items():
-        ours, theirs = getattr(result, name), discrete_hinf_norm(system)
-        assert ours == pytest.approx(theirs, rel=1e-8), name
-        assert ours >= theirs * (1 - 1e-12), name     # never below AB13DD (core's check)
+    unit = np.finfo(float).eps
+    frequency = grid[int(np.argmax([float(q_delta(w)) for w in grid]))]
+    for name, exact in reference.items():
+        ours = getattr(result, name)
+        # the evaluator certifies from above (AB13DD tolerance 1e-10, then its checks)
+        assert exact * (1 - 100 * unit) <= ours <= exact * (1 + 1e-9), name
+        # the balanced realisation is computed from the z-companion one, so it is as
+        # accurate as rounding that realisation allows (measured sensitivity 5e7 for
+        # q_peak: 1.2e-8 relative), on top of AB13DD's tolerance
+        theirs = discrete_hinf_norm(_balanced(systems[name]))
+        tolerance = 1e-10 + 10 * unit * _realisation_sensitivity(systems[name], frequency)
+        assert theirs == pytest.approx(exact, rel=tolerance), name
 
 
 def test_evaluator_is_tight_where_a_z_companion_realisation_is_not():

@@ -80,7 +80,8 @@ def log(test: str, method: str, case: object, outcome: Outcome, **extra: object)
         kind = f"design:{outcome.result.statistics.status.value}"
     record = {"test": test, "method": method, "case": repr(case), "outcome": kind,
               "elapsed": round(outcome.elapsed, 4),
-              "gamma": None if outcome.result is None else outcome.result.gamma, **extra}
+              "gamma": None if outcome.result is None else outcome.result.gamma,
+              "message": "" if outcome.error is None else str(outcome.error)[:400], **extra}
     with open(path, "a", encoding="utf-8") as stream:
         stream.write(json.dumps(record) + "\n")
 
