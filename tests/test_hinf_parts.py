@@ -17,7 +17,8 @@ import scipy.linalg
 from qconvex import InnerLoopProblem, InvalidStructureError, Structure, integral_weight, makeweight
 from qconvex.hinf.generalized_plant import build_generalized_plant
 from qconvex.hinf.internal_model import (CandidateError, FilterRoots, filter_roots, integrator_filter,
-                                         nearest_conjugate_closed, regularised_filter)
+                                         nearest_conjugate_closed, projected_filter,
+                                         regularised_filter)
 from qconvex.hinf.pseudo_plant import (default_pseudo_plant, inverse_magnitude,
                                        pseudo_plant_relative_degree, validate_pseudo_plant)
 from qconvex.hinf.riccati import RICCATI_NOISE, DescriptorFilter, riccati_test
@@ -186,6 +187,21 @@ def test_integrator_filter_scales_the_variable_back():
     in_scaled, _ = integrator_filter(scaled, 0)
     assert np.allclose(in_scaled.denominator, in_s.denominator, rtol=1e-9)
     assert np.allclose(in_scaled.numerator, in_s.numerator, rtol=1e-9)
+
+
+def test_projected_filter_keeps_the_poles_and_copies_a_into_b():
+    """The fallback form of (10): N from the synthesised poles, b_i := a_i for i <= q;
+    1 - Q then has q + 1 zeros at s = 0 and the poles (hence stability) are those of
+    the synthesis, even where the zeros of 1 - Q near s = 0 are not at -lambda."""
+    m = 3.0 * np.poly([-4.0, 9.0])                 # a right-half-plane zero, as measured
+    n = np.poly([-1.0, -2.0 + 1j, -2.0 - 1j, -7.0]).real
+    roots = _roots_of(m, n)
+    result = projected_filter(roots, 1)
+    assert result.internal_model_order == 1 and result.relative_degree == 2
+    assert np.allclose(np.sort_complex(result.poles()), np.sort_complex(np.roots(n)), rtol=1e-12)
+    expected = (m / n[-1])[::-1]                   # ascending, a_0 = 1
+    assert result.numerator[:2].tolist() == result.denominator[:2].tolist()
+    assert np.allclose(result.numerator[2:], expected[2:], rtol=1e-12)
 
 
 def test_regularised_filter_keeps_every_zero_of_the_sensitivity():

@@ -14,6 +14,7 @@ from qconvex import (
     InfeasibleError,
     InnerLoopProblem,
     InvalidStructureError,
+    InvalidWeightError,
     SolverError,
     Status,
     Structure,
@@ -274,14 +275,18 @@ def test_default_search_stops_at_the_hinf_limit() -> None:
 
 
 def test_default_search_falls_back_to_the_families() -> None:
-    """W_C with one integrator but q = 1: the H-infinity route rejects the problem."""
+    """Frequency-data weights: the H-infinity route needs rational ones, so the default
+    search starts from the families' bandwidth search."""
     s = control.tf("s")
-    problem = InnerLoopProblem(integral_weight(0, 1.0) * (s + 0.5) / (s + 5.0), ROBUSTNESS)
+    omega = np.logspace(-2, 4, 300)
+    performance = integral_weight(1, 1.0) * (s + 0.5) / (s + 5.0)
+    problem = InnerLoopProblem(frequency_data_weight(omega, performance(1j * omega)),
+                               frequency_data_weight(omega, ROBUSTNESS(1j * omega)))
     result = design(problem, Structure(4, 2, 1), method="socp", pole_updates=0)
     assert result.details.pole_source == "bandwidth search"
     assert result.details.hinf_start_gamma is None
-    assert "H-infinity poles unavailable (InvalidStructureError" in result.details.hinf_note
-    with pytest.raises(InvalidStructureError, match="needs q \\+ 1 = 2"):
+    assert "H-infinity poles unavailable (InvalidWeightError" in result.details.hinf_note
+    with pytest.raises(InvalidWeightError, match="needs rational weights"):
         design(problem, Structure(4, 2, 1), method="socp", poles="hinf")
 
 

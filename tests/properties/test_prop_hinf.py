@@ -9,7 +9,7 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from qconvex import design
+from qconvex import Structure, design
 from qconvex.errors import SolverError, TimeLimitError
 
 from checks import check_design, check_search_error, check_time, log, run
@@ -46,23 +46,24 @@ def test_hinf_designs_on_random_problems(case, reduce_order, time_limit):
 @given(case=inner_loop_cases(hinf=True))
 def test_hinf_limit_succeeds_wherever_the_hinf_design_does(case):
     """hinf_limit(problem, k, q) is the full-order design of Omega(k + q, k, q): it
-    succeeds on every problem the route designs, with the same verified figure, and
-    its certified bound covers the route's design."""
+    succeeds exactly where the route designs that structure, with the same verified
+    figure, and its certified bound covers the design.  With the default q
+    ((integrators of W_C) - 1, at least 0) the same holds for that q."""
     from qconvex import hinf_limit
 
     k, q = case.structure.relative_degree, case.structure.internal_model_order
-    outcome = run(design, case.problem, case.structure, method="hinf")
-    log("hinf_limit", "hinf", case, outcome)
-    if outcome.error is not None:
-        return
-    limit = run(hinf_limit, case.problem, k, q)
-    log("hinf_limit", "hinf_limit", case, limit)
-    assert limit.error is None, f"hinf_limit failed where design succeeded: {limit.error}"
-    assert limit.result.gamma == outcome.result.gamma
-    if limit.result.upper_certified:
-        assert outcome.result.gamma <= limit.result.upper * (1 + 1e-6)
-    # the default q is (integrators of W_C) - 1, at least 0: on a W_C without
-    # integrators that is q = 0, a structure the synthesis must carry as well
-    default = run(hinf_limit, case.problem, k)
-    log("hinf_limit", "hinf_limit default q", case, default)
-    assert default.error is None, f"hinf_limit(problem, {k}) failed: {default.error}"
+    default = max(getattr(case.problem.performance, "integrators", 0) - 1, 0)
+    calls = {q: (q,)} | ({default: ()} if default != q else {})   # q -> hinf_limit's q argument
+    for order, argument in calls.items():
+        outcome = run(design, case.problem, Structure(k + order, k, order), method="hinf")
+        log("hinf_limit", "hinf", case, outcome, internal_model_order=order)
+        limit = run(hinf_limit, case.problem, k, *argument)
+        log("hinf_limit", "hinf_limit", case, limit, internal_model_order=order)
+        if outcome.error is not None:
+            # no failure of its own, and none hidden: the same typed error
+            assert type(limit.error) is type(outcome.error), (limit.error, outcome.error)
+            continue
+        assert limit.error is None, f"hinf_limit failed where design succeeded: {limit.error}"
+        assert limit.result.gamma == outcome.result.gamma
+        if limit.result.upper_certified:
+            assert outcome.result.gamma <= limit.result.upper * (1 + 1e-6)

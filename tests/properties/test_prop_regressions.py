@@ -322,3 +322,20 @@ def test_hinf_through_29_on_a_loop_whose_derived_performance_weight_has_no_integ
     assert result.gamma > 0.0
     assert result.coefficients.internal_model_order == 1
     assert result.coefficients.relative_degree == 2
+
+
+def test_hinf_designs_when_the_zero_of_1_minus_q_nearest_zero_is_not_at_minus_lambda():
+    """hinf_limit(problem, 3) with a low-pass W_C (#19): the synthesis with the added
+    integral factor (s + mu)/s put the zero of 1 - Q nearest s = 0 at -mu, not -lambda,
+    so (10) moved it and every candidate had a pole at +9e-6 rad/s (SolverError).  The
+    projected form of (10) keeps the synthesised poles and verifies."""
+    from qconvex import hinf_limit
+
+    problem = InnerLoopProblem(
+        makeweight(17.179083871575877, 0.01383566378971781, 0.0014723403830078118, order=1),
+        makeweight(0.00014757065332758945, 0.00018923436186449755, 31.76938385983653, order=1))
+    limit = hinf_limit(problem, 3)
+    assert limit.gamma > 0.0 and limit.design.coefficients.internal_model_order == 0
+    assert limit.gamma <= limit.upper
+    classical = design(problem, Structure(3, 3, 0), method="binomial")
+    assert classical.gamma <= limit.upper

@@ -41,7 +41,8 @@ from ..structure import Structure
 from .riccati import DescriptorFilter
 
 __all__ = ["FilterRoots", "CandidateError", "filter_roots", "integrator_filter",
-           "regularised_filter", "nearest_conjugate_closed", "CANCELLATION_TOLERANCE"]
+           "regularised_filter", "projected_filter", "nearest_conjugate_closed",
+           "CANCELLATION_TOLERANCE"]
 
 #: Relative distance below which a zero of Q and a zero of 1 - Q are one common
 #: factor of M and N - M (a pole-zero cancellation in Q) and are removed together.
@@ -351,6 +352,38 @@ def integrator_filter(roots: FilterRoots, internal_model_order: int) -> tuple[Fi
         return make_q_filter(den, num[q + 1:], structure), moved * w0
     except ValueError as error:
         raise CandidateError(f"the assembled filter does not fit Omega(n, k, q): {error}") from error
+
+
+def projected_filter(roots: FilterRoots, internal_model_order: int) -> FilterCoefficients:
+    """The synthesised Q with a_i copied into b_i for i <= q: a second form of (10).
+
+    N = prod(s - p) from the synthesised (stable) poles, M = gain prod(s - z), and
+    b_0..b_q := a_0..a_q (:func:`qconvex.make_q_filter`).  Only the numerator changes,
+    by the low-order part of N - M, so the filter keeps the synthesised poles and is
+    stable whatever the zeros of 1 - Q do; where the q + 1 zeros of 1 - Q nearest
+    s = 0 sit near -lambda the change is of the order of lambda, as in (10').  It is
+    the fallback of the candidate loop when (10') does not verify: measured on random
+    problems (k = 3, low-pass W_C without integrators, the added integral factor's
+    zero and not -lambda nearest s = 0), (10') put a pole at +9e-6 rad/s, while this
+    filter verified at 0.3 and 0.8 of the Riccati claim.
+
+    Raises
+    ------
+    CandidateError
+        If the assembled filter does not fit Omega(n, k, q).
+    """
+    q = internal_model_order
+    w0 = roots.frequency_scale
+    den = _ascending(_real_polynomial(roots.poles), w0)
+    num = _ascending(roots.gain * _real_polynomial(roots.zeros), w0)
+    if not (np.all(np.isfinite(den)) and np.all(np.isfinite(num))) or den[0] == 0.0:
+        raise CandidateError("the projected filter has non-finite or zero coefficients")
+    den, num = den / den[0], num / den[0]
+    n = den.size - 1
+    try:
+        return make_q_filter(den, num[q + 1:], Structure(n, n - (num.size - 1), q))
+    except ValueError as error:
+        raise CandidateError(f"the projected filter does not fit Omega(n, k, q): {error}") from error
 
 
 def regularised_filter(roots: FilterRoots) -> FilterCoefficients:

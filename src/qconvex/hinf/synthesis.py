@@ -32,9 +32,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import control
 import numpy as np
+from numpy.typing import NDArray
 
 from ..errors import InvalidStructureError, SolverError
 from ..evaluation import evaluate
@@ -44,7 +46,8 @@ from ..qfilter import FilterCoefficients
 from ..results import Status
 from ..structure import Structure
 from .generalized_plant import GeneralizedPlant, build_generalized_plant, rational_weights
-from .internal_model import CandidateError, filter_roots, integrator_filter, regularised_filter
+from .internal_model import (CandidateError, filter_roots, integrator_filter, projected_filter,
+                             regularised_filter)
 from .pseudo_plant import (PseudoPlant, default_pseudo_plant, inverse_magnitude,
                            pseudo_plant_relative_degree, validate_pseudo_plant)
 from .riccati import RiccatiTest, riccati_test
@@ -69,18 +72,19 @@ __all__ = [
 #: 5.1e-4 for ratios 1e-2, 1e-3, 1e-4, 1e-5, and 4.9e-4 at 1e-6 and 1e-7 (the rest
 #: is the backoff); the Riccati verdicts stayed consistent throughout.
 REGULARISATION_RATIO = 1e-5
-#: The control-effort row eps |u| = eps |P~^-1 Q| weighs at most EFFORT_INFLUENCE times
-#: |W_TD Q| at every frequency of the band (from a hundredth of the lowest to the
-#: highest characteristic frequency): eps = EFFORT_INFLUENCE min |W_TD / P~^-1| there,
-#: the largest eps (the best conditioned Riccati pencil) that keeps the row negligible.
-#: History: the row first reached |W_TD| at a fixed 1e3 times the highest corner.
-#: Measured then on the delay-free two-inertia joint (rel(P~) = 1, q = 2): eps = 1.5e-4,
-#: the Riccati claim 0.065 % below the certified bound; eps = 1e-7 gave a filter with a
-#: pole at 4e8 rad/s, eps = 1e-2 cost 4 %.  For rel(P~) = 3 that corner gave eps = 1e-15
-#: on random problems (R22 = eps^2 lost next to R11: false InfeasibleErrors down to
-#: gamma = 1e-34, unstable and complex-gain candidates); a corner at 1e3^(1/rel(P~))
-#: times the highest one made eps = 2.6 where |W_TD(0)| = 1e-3, and the row, not W_TD,
-#: then bounded |Q(0)| = 1 (a verified gamma 8 times below the SOCP's).
+#: The control-effort row eps |u| = eps |P~^-1 Q| stays below EFFORT_INFLUENCE wherever
+#: |Q| may be of order one, and below EFFORT_INFLUENCE |W_TD Q| where the robustness row
+#: holds |Q| below 1 / |W_TD|: eps = EFFORT_INFLUENCE min max(1, |W_TD|) / |P~^-1| over
+#: the band (from a hundredth of the lowest to the highest characteristic frequency), the
+#: largest eps (the best conditioned Riccati pencil) that keeps the row negligible.
+#: History: the row first reached |W_TD| at a fixed 1e3 times the highest corner, which
+#: for rel(P~) = 1 and |W_TD| >= 1 there is the same eps.  Measured then on the
+#: delay-free two-inertia joint (rel(P~) = 1, q = 2): eps = 1.5e-4, the Riccati claim
+#: 0.065 % below the certified bound; eps = 1e-7 gave a filter with a pole at 4e8 rad/s,
+#: eps = 1e-2 cost 4 %.  For rel(P~) = 3 that corner gave eps = 1e-15 on random
+#: problems (R22 = eps^2 lost next to R11: false InfeasibleErrors down to gamma = 1e-34,
+#: unstable and complex-gain candidates); a corner at 1e3^(1/rel(P~)) times the highest
+#: one gave eps = 2.6, and the row, not W_TD, then bounded |Q(0)| = 1.
 EFFORT_INFLUENCE = 1e-3
 #: Points of the log grid on which the minimum defining eps is taken.
 _EFFORT_GRID_POINTS = 400
@@ -296,11 +300,12 @@ def _initial_gamma(problem: InnerLoopProblem, w0: float) -> float:
 
 
 def _control_effort(problem: InnerLoopProblem, pseudo_plant: PseudoPlant) -> float:
-    """eps = EFFORT_INFLUENCE min |W_TD(jw)| / |P~^-1(jw)| over the band (see the constant)."""
+    """eps = EFFORT_INFLUENCE min max(1, |W_TD|) / |P~^-1| over the band (see the constant)."""
     corners = problem.characteristic_frequencies()
     low, top = (float(corners[0]) / 100.0, float(corners[-1])) if corners.size else (0.01, 1.0)
     omega = np.logspace(np.log10(low), np.log10(top), _EFFORT_GRID_POINTS)
-    ratio = np.abs(problem.robustness.response(omega)) / inverse_magnitude(pseudo_plant, omega)
+    level = np.maximum(1.0, np.abs(problem.robustness.response(omega)))
+    ratio = level / inverse_magnitude(pseudo_plant, omega)
     return float(EFFORT_INFLUENCE * np.min(ratio))
 
 
@@ -575,19 +580,46 @@ def _probe_certain_rejection(tester: _Tester, settings: SearchSettings) -> None:
 
 
 def _candidate(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float) -> Candidate:
-    """Build and verify the filter of the Riccati solution at ``gamma``."""
+    """Build and verify the filter of the Riccati solution at ``gamma``.
+
+    Under the (10) treatment two constructions are tried: the integrator filter (10')
+    and, when that one fails verification (gamma 0), the projected filter (the
+    synthesised poles, a_i copied into b_i for i <= q), which is stable by
+    construction.  (Also trying it when (10') verifies below ``acceptance`` cost the
+    0.5 s time limits of random k = 4 problems their designs, for no better filter.)
+    """
     test: RiccatiTest = riccati_test(setup.plant.matrices(gamma), setup.central)
     if not test.feasible or test.filter is None:
         return Candidate(gamma, 0.0, None, f"Riccati test: {test.reason}")
     try:
         roots = filter_roots(test.filter, setup.relative_degree)
-        if setup.internal_model == "integrators":
-            coefficients, moved = integrator_filter(roots, setup.internal_model_order)
-        else:
-            coefficients, moved = regularised_filter(roots), np.zeros(0)
     except CandidateError as error:
         return Candidate(gamma, 0.0, None, str(error))
     fastest = roots.fastest_pole()
+    q = setup.internal_model_order
+    if setup.internal_model == "integrators":
+        constructions = [lambda: integrator_filter(roots, q),
+                         lambda: (projected_filter(roots, q), np.zeros(0))]
+    else:
+        constructions = [lambda: (regularised_filter(roots), np.zeros(0))]
+    best: Candidate | None = None
+    for construct in constructions:
+        candidate = _verified(problem, setup, gamma, construct, fastest)
+        if best is None or candidate.verified_gamma > best.verified_gamma:
+            best = candidate
+        if best.verified_gamma > 0.0:
+            break
+    assert best is not None
+    return best
+
+
+def _verified(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float,
+              construct: Callable[[], tuple[FilterCoefficients, NDArray]], fastest: float) -> Candidate:
+    """One construction of the filter, checked for its relative degree and evaluated."""
+    try:
+        coefficients, moved = construct()
+    except CandidateError as error:
+        return Candidate(gamma, 0.0, None, str(error), fastest)
     moved_zeros = tuple(complex(z) for z in moved)
     if coefficients.relative_degree != setup.relative_degree:
         return Candidate(gamma, 0.0, None,
