@@ -35,7 +35,7 @@ from qconvex import (
     robustness_weight_from_bound,
 )
 from qconvex.cases import load_case
-from qconvex.weight_fitting import ROBUSTNESS_FLOOR, tightness
+from qconvex.closed_loop.weight_fitting import ROBUSTNESS_FLOOR, tightness
 
 MARGIN = 0.1
 DENSE = np.logspace(-4, 7, 1_000_000)

@@ -39,12 +39,12 @@ from qconvex import (
     robust_stability_norm,
     stacked_responses,
 )
-from qconvex.closed_loop_problem import evaluate_closed_loop, nominal_loop_poles
+from qconvex.closed_loop import evaluate_closed_loop, nominal_loop_poles
 from qconvex.convex.frequency_data import affine_rows, apply_step
 from qconvex.convex.parametrization import ScaledFilter
 from closed_loop_oracle import dense_gamma_20
-from qconvex.derived_weights import low_frequency_slope
-from qconvex.weight_fitting import certify_performance_weight, certify_robustness_weight
+from qconvex.closed_loop import low_frequency_slope
+from qconvex.closed_loop import certify_performance_weight, certify_robustness_weight
 
 s = control.tf("s")
 

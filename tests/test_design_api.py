@@ -20,7 +20,7 @@ from qconvex import (
     integral_weight,
     makeweight,
 )
-from qconvex.design import ROUTES, make_route
+from qconvex.pipeline import ROUTES, make_route
 
 s = control.tf("s")
 ROBUST = makeweight(0.01, 100.0, 4.0)
@@ -201,15 +201,12 @@ from dataclasses import dataclass  # noqa: E402
 from types import MappingProxyType  # noqa: E402
 from typing import ClassVar  # noqa: E402
 
-import importlib  # noqa: E402
+import qconvex.pipeline as pipeline_module  # noqa: E402
 from qconvex import SolverError, make_q_filter  # noqa: E402
 from qconvex.qfilter import FilterCoefficients  # noqa: E402
 from qconvex.results import RouteDetails  # noqa: E402
 from qconvex.routes.base import Route, RouteOutcome  # noqa: E402
 
-# ``import qconvex.design as m`` gives the design() function (the package re-exports
-# it under the module's name), so fetch the module itself.
-design_module = importlib.import_module("qconvex.design")
 
 
 @dataclass(frozen=True)
@@ -235,7 +232,7 @@ class _FakeRoute(Route):
 
 @pytest.fixture()
 def fake_route(monkeypatch):
-    monkeypatch.setattr(design_module, "ROUTES", MappingProxyType({**design_module.ROUTES, "fake": _FakeRoute}))
+    monkeypatch.setattr(pipeline_module, "ROUTES", MappingProxyType({**pipeline_module.ROUTES, "fake": _FakeRoute}))
 
 
 @pytest.mark.parametrize(

@@ -19,8 +19,6 @@ from qconvex.magnitude_bounds import (
     CertificateStatus,
     FactoredMagnitude,
     MagnitudeInequality,
-    _high_chart,
-    _low_chart,
     certify,
     norm_inequality,
     upper_bound_inequality,
@@ -95,7 +93,7 @@ def test_interval_enclosures_contain_every_sample(seed):
     """log|G| and its derivative stay inside the closed-form enclosures (both charts)."""
     rng = np.random.default_rng(100 + seed)
     magnitude = FactoredMagnitude.from_system(random_system(rng, 6) * control.tf([1, 0], [1]))
-    for chart in (_low_chart(magnitude), _high_chart(magnitude)):
+    for chart in (magnitude.low_chart(), magnitude.high_chart()):
         for _ in range(40):
             a = 10 ** rng.uniform(-3, 3)
             b = a * (1 + 10 ** rng.uniform(-4, 0.5))
@@ -112,8 +110,8 @@ def test_interval_enclosures_contain_every_sample(seed):
 def test_high_frequency_chart_is_the_same_function():
     magnitude = FactoredMagnitude.from_system(RESONANCE * control.tf([1, 3], [1, 50]))
     omega = np.logspace(-2, 4, 200)
-    np.testing.assert_allclose(_high_chart(magnitude).log_value(1.0 / omega),
-                               _low_chart(magnitude).log_value(omega), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(magnitude.high_chart().log_value(1.0 / omega),
+                               magnitude.low_chart().log_value(omega), rtol=1e-12, atol=1e-12)
 
 
 # --------------------------------------------------------------------------- #

@@ -28,8 +28,7 @@ from qconvex import (
     low_frequency_attenuation,
 )
 from qconvex.cases import load_case
-from qconvex.closed_loop_problem import nominal_loop_poles
-from qconvex.plant_family import nyquist_unstable_poles
+from qconvex.closed_loop import nominal_loop_poles, nyquist_unstable_poles
 
 s = control.tf("s")
 J, KP, TAU = 0.5, 2.0, 0.05

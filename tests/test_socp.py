@@ -235,9 +235,10 @@ def test_hinf_poles_are_the_fixed_poles_and_bound_the_design() -> None:
     certified H-infinity bound, and the default search starting there does better."""
     from qconvex import hinf_limit
     from qconvex.convex.hinf_poles import hinf_poles
+    from qconvex.routes.hinf import HinfRoute
 
     problem, structure = problem_for(1), Structure(4, 2, 1)
-    start = hinf_poles(problem, structure, Deadline(None))
+    start = hinf_poles(problem, structure, Deadline(None), synthesise=HinfRoute().solve)
     limit = hinf_limit(problem, 2)
     assert start.upper == pytest.approx(limit.upper, rel=1e-12)
     assert start.limit_gamma == pytest.approx(limit.gamma, rel=1e-12)

@@ -17,7 +17,7 @@ from qconvex import InnerLoopProblem, Structure, integral_weight
 from qconvex.cases import load_case
 from qconvex.errors import InfeasibleError, InvalidGridError, InvalidWeightError, TimeLimitError
 from qconvex.magnitude_bounds import CertificateStatus
-from qconvex.weight_fitting import (
+from qconvex.closed_loop.weight_fitting import (
     bound_data,
     certify_performance_weight,
     certify_robustness_weight,
@@ -306,7 +306,7 @@ def test_a_certificate_failure_between_grid_points_is_repaired(joint):
 def test_precondition_failure_says_where_e_is_not_positive():
     """W_T = 3 s/(s + 10), T0 = 10/(s + 10): |W_T T0| peaks at 1.5 at w = 10 rad/s."""
     uncertainty = 3 * S / (S + 10)
-    match = r"\|\|W_T T0\|\|_inf >= 1: \|W_T T0\| = 1\.5 at w = 10 rad/s"
+    match = r"\|\|W_T T0\|\|_inf >= 1: \|W_T T0\| = 1\.5 at 10 rad/s"
     with pytest.raises(InfeasibleError, match=match):
         robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, uncertainty, 2)
     with pytest.raises(InfeasibleError, match=match):

@@ -32,27 +32,47 @@ of (20), ||W_T T||_inf of (16)), derive_weights / DerivedWeights (W_TD, W_C of (
 """
 
 from .closed_loop import (
+    Attenuation,
     BoundCheck,
+    BoundData,
+    ClosedLoopDesign,
+    ClosedLoopEvaluation,
+    ClosedLoopProblem,
+    DerivedWeights,
     DobLoop,
+    FittedWeight,
     LoopFrequencyResponse,
     LoopPeaks,
     LoopStability,
+    PlantCheck,
+    PlantFamilyReport,
+    Precondition,
     RobustStability,
+    SimulationResult,
     UnstableLoopError,
+    band_limited_noise,
+    bound_data,
+    certify_performance_weight,
+    certify_robustness_weight,
     check_performance_weight,
+    check_plant_family,
     check_robustness_weight,
+    derive_weights,
+    fit_upper_bound,
     inner_loop_bound,
     loop_complementary_sensitivity,
     loop_frequency_response,
     loop_peaks,
     loop_sensitivity,
     loop_stability,
+    low_frequency_attenuation,
+    performance_weight_from_sensitivity,
     robust_stability_norm,
+    robustness_weight_from_bound,
+    simulate,
+    simulate_sensor_noise,
+    simulate_step_disturbance,
 )
-from .closed_loop_design import ClosedLoopDesign
-from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem, Precondition
-from .derived_weights import DerivedWeights, derive_weights
-from .design import available_methods, design
 from .errors import (
     InfeasibleError,
     InvalidGridError,
@@ -65,37 +85,14 @@ from .errors import (
 )
 from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
-from .hinf import HinfLimit, hinf_limit
 from .magnitude_bounds import MagnitudeCertificate
-from .plant_family import (
-    Attenuation,
-    PlantCheck,
-    PlantFamilyReport,
-    check_plant_family,
-    low_frequency_attenuation,
-)
+from .physical_limit import HinfLimit, hinf_limit
+from .pipeline import available_methods, design
 from .problem import InnerLoopProblem, StackedProblem
 from .qfilter import FilterCoefficients, make_q_filter
 from .results import Design, GammaBracket, SolverStatistics, Status
 from .serialization import design_from_dict, design_from_json
-from .simulation import (
-    SimulationResult,
-    band_limited_noise,
-    simulate,
-    simulate_sensor_noise,
-    simulate_step_disturbance,
-)
 from .structure import Structure
-from .weight_fitting import (
-    BoundData,
-    FittedWeight,
-    bound_data,
-    certify_performance_weight,
-    certify_robustness_weight,
-    fit_upper_bound,
-    performance_weight_from_sensitivity,
-    robustness_weight_from_bound,
-)
 from .weights import frequency_data_weight, integral_weight, makeweight
 
 __version__ = "0.1.0"

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Sequence
 
 from .cases import CASE_NAMES, load_case
-from .design import ROUTES, available_methods, design
+from .pipeline import ROUTES, available_methods, design
 from .errors import InvalidSpecError, QconvexError
 from .plotting import plot_designs
 from .results import Design

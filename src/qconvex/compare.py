@@ -41,10 +41,15 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 from .cases import CASE_NAMES, load_case
-from .closed_loop_problem import ClosedLoopProblem
+from .closed_loop import (
+    ClosedLoopProblem,
+    DobLoop,
+    check_plant_family,
+    low_frequency_attenuation,
+    simulate_step_disturbance,
+)
 from .errors import QconvexError
 from .evaluation import evaluate
-from .plant_family import check_plant_family, low_frequency_attenuation
 from .qfilter import as_filter_coefficients
 from .structure import Structure
 
@@ -217,7 +222,7 @@ def comparison_jobs(
 
 def run_comparison_job(job: ComparisonJob) -> ComparisonRow:
     """Design one filter and measure it; errors become a row (never raised)."""
-    from .design import design
+    from .pipeline import design
 
     case = load_case(job.case)
     q, k = job.internal_model_order, case.relative_degree
@@ -336,7 +341,7 @@ class Comparison:
 
     def to_json(self, path: str | Path | None = None) -> str:
         """JSON text of every row, coefficients included."""
-        from .serialization import to_jsonable
+        from .jsonable import to_jsonable
 
         return _write(json.dumps(to_jsonable(list(self.rows)), indent=2, allow_nan=False), path)
 
@@ -453,8 +458,6 @@ def plot_comparison(case_name: str, internal_model_order: int, rows: Sequence[Co
     import control
     from matplotlib.figure import Figure
 
-    from .closed_loop import DobLoop
-    from .simulation import simulate_step_disturbance
 
     case = load_case(case_name)
     q = internal_model_order

@@ -37,18 +37,32 @@ The iteration needs only realisations of A and B and their values at a frequency
 so it serves every :class:`qconvex.problem.StackedProblem`: for the closed-loop
 rows of (20), A = W_SD (1 - Q) / (1 + L) and B = W_T T0 + (W_T / (1 + L)) Q, the
 constant part W_T T0 realised in parallel with the weighted Q.
+
+Problems that are not a StackedProblem bring their own evaluator, registered with
+:func:`register_evaluator` by the package that defines them: the closed-loop problem
+(20) (:mod:`qconvex.closed_loop.evaluation`) and the sampled problem on the unit
+circle (:mod:`qconvex.sampled.evaluation`); both reduce to this iteration.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
+.. [2] N. A. Bruinsma and M. Steinbuch, "A fast algorithm to compute the
+   H-infinity-norm of a transfer function matrix", Systems & Control Letters 14,
+   1990 (the Hamiltonian method of SLICOT AB13DD, :mod:`qconvex.norms`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import InvalidStructureError, SolverError
+from .formatting import at_frequency, frequency_text
 from .norms import NORM_TOLERANCE, hinf_norm
 from .problem import StackedProblem
 from .qfilter import FilterCoefficients, as_filter_coefficients
@@ -57,11 +71,12 @@ from .realization import Realization, companion, parallel, series, stack_outputs
 from .structure import Structure
 from .weights import RationalWeight
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem
-    from .sampled.evaluation import SampledEvaluation
+__all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma", "candidate_gamma",
+           "register_evaluator", "grid_gamma", "Evaluator"]
 
-__all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma"]
+#: The evaluator of a problem family: ``evaluator(problem, q_filter, tolerance=...,
+#: max_iterations=...)``, returning its evaluation (with ``gamma`` and ``feasible``).
+Evaluator = Callable[..., Any]
 
 #: Relative width of the gamma bracket at which :func:`evaluate` stops.
 GAMMA_TOLERANCE = 1e-8
@@ -81,6 +96,10 @@ CROSS_CHECK_REFINEMENTS = 6
 CROSS_CHECK_BASIN_POINTS = 48
 #: Zoom stages around the best fine sample (each narrows the interval 23-fold).
 CROSS_CHECK_ZOOMS = 3
+
+
+#: The evaluators of the problem types that are not a StackedProblem, by type.
+_EVALUATORS: dict[type, Evaluator] = {}
 
 
 @dataclass(frozen=True, repr=False)
@@ -153,9 +172,9 @@ class Evaluation:
         """A short human-readable table."""
         rows = [
             ("gamma (verified)", f"{self.gamma:.6g}"),
-            ("||W_TD Q||_inf", f"{self.robustness_norm:.6g}" + _at(self.robustness_peak_frequency)),
-            ("||W_C (1-Q)||_inf", f"{self.performance_norm:.6g}" + _at(self.performance_peak_frequency)),
-            ("binding frequency", _freq(self.binding_frequency)),
+            ("||W_TD Q||_inf", f"{self.robustness_norm:.6g}" + at_frequency(self.robustness_peak_frequency)),
+            ("||W_C (1-Q)||_inf", f"{self.performance_norm:.6g}" + at_frequency(self.performance_peak_frequency)),
+            ("binding frequency", frequency_text(self.binding_frequency)),
             ("||1-Q||_inf, ||Q||_inf", f"{self.sensitivity_peak:.4g}, {self.q_peak:.4g}"),
             ("stable", f"{self.stable} (max Re pole {self.spectral_abscissa:.4g})"),
             ("structure found", f"n={self.order}, k={self.relative_degree}, q={self.internal_model_order}"),
@@ -173,14 +192,23 @@ class Evaluation:
         return self.summary()
 
 
-def _freq(value: float | None) -> str:
-    if value is None:
-        return "-"
-    return "infinity" if math.isinf(value) else f"{value:.6g} rad/s"
+def register_evaluator(problem_type: type, evaluator: Evaluator) -> None:
+    """Let :func:`evaluate` hand problems of ``problem_type`` to ``evaluator``.
 
+    Parameters
+    ----------
+    problem_type : type
+        A problem class that is not a :class:`StackedProblem` (its subclasses are
+        included).
+    evaluator : callable
+        ``evaluator(problem, q_filter, tolerance=..., max_iterations=...)``.
 
-def _at(value: float | None) -> str:
-    return "" if value is None else f" at {_freq(value)}"
+    Notes
+    -----
+    The problem families register at import (:mod:`qconvex.closed_loop.evaluation`,
+    :mod:`qconvex.sampled.evaluation`), so that this module need not know them.
+    """
+    _EVALUATORS[problem_type] = evaluator
 
 
 def stacked_responses(
@@ -237,7 +265,7 @@ def gridded_gamma(problem: StackedProblem, q_filter: object, omega: ArrayLike) -
         gamma that :func:`evaluate` certifies on continuous frequency.
     """
     performance, robustness = stacked_responses(problem, q_filter, omega)
-    return _grid_gamma(np.abs(performance), np.abs(robustness))[0]
+    return grid_gamma(np.abs(performance), np.abs(robustness))[0]
 
 
 def candidate_gamma(problem: StackedProblem, q_filter: object) -> float:
@@ -273,7 +301,14 @@ def _pointwise_gammas(a: NDArray, b: NDArray) -> NDArray[np.float64]:
     return np.where(b >= 1.0, 0.0, values)
 
 
-def _grid_gamma(a: NDArray, b: NDArray) -> tuple[float, int]:
+def grid_gamma(a: NDArray, b: NDArray) -> tuple[float, int]:
+    """min over a grid of sqrt(1 - b^2) / a and where (0 and the worst b if b >= 1 somewhere).
+
+    Parameters
+    ----------
+    a, b : ndarray
+        |A| and |B| of the stacked rows at the grid frequencies.
+    """
     if np.any(b >= 1.0):
         return 0.0, int(np.argmax(b))
     bound = _pointwise_gammas(a, b)
@@ -293,12 +328,12 @@ def _sensitivity_zeros(coefficients: FilterCoefficients) -> int:
 
 
 def evaluate(
-    problem: "StackedProblem | ClosedLoopProblem",
+    problem: StackedProblem | Any,
     q_filter: object,
     *,
     tolerance: float = GAMMA_TOLERANCE,
     max_iterations: int = MAX_GAMMA_ITERATIONS,
-) -> "Evaluation | ClosedLoopEvaluation | SampledEvaluation":
+) -> Evaluation | Any:
     """Evaluate a Q-filter on problem (29) independently of how it was designed.
 
     Parameters
@@ -307,8 +342,9 @@ def evaluate(
         The weights W_C and W_TD of (29) (an :class:`InnerLoopProblem`), or another
         stacked problem, || [gamma W_A (1 - Q); W_B Q + c] || < 1 (the closed-loop
         rows of (20)).  A :class:`qconvex.ClosedLoopProblem` is evaluated by
-        :func:`qconvex.closed_loop_problem.evaluate_closed_loop` (the verified gamma of
-        (20) and ||W_T T||_inf of (16), after an internal-stability check).
+        :func:`qconvex.closed_loop.evaluate_closed_loop` (the verified gamma of
+        (20) and ||W_T T||_inf of (16), after an internal-stability check), and any
+        other registered problem type by its evaluator (:func:`register_evaluator`).
     q_filter : control.TransferFunction, control.StateSpace or FilterCoefficients
         The filter Q = M / N.
     tolerance : float, optional
@@ -493,7 +529,7 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
     5.3e-5 rad/s, true minimum 0.0019037 at 9.67e-5 rad/s).  Every pointwise value
     bounds the true gamma from above.
     """
-    bound, index = _grid_gamma(a, b)
+    bound, index = grid_gamma(a, b)
     where = float(omega[index])
     if bound <= 0.0 or omega.size < 3:
         return bound, where
@@ -537,21 +573,12 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
 
 
 def _evaluate_other(problem: object, q_filter: object, tolerance: float,
-                    max_iterations: int) -> "ClosedLoopEvaluation | SampledEvaluation":
-    """Evaluate a problem that is not a :class:`StackedProblem`: the closed loop (20),
-    or a sampled problem (29) on the unit circle."""
-    # imported here: closed_loop_problem and the sampled package build on this module
-    # (the closed-loop rows are a StackedProblem evaluated above; a sampled problem is
-    # mapped exactly to a continuous one in the w-plane and evaluated above)
-    from .closed_loop_problem import ClosedLoopProblem, evaluate_closed_loop
-    from .sampled.evaluation import evaluate_sampled
-    from .sampled.problem import SampledProblem
-
-    if isinstance(problem, ClosedLoopProblem):
-        return evaluate_closed_loop(problem, q_filter, tolerance=tolerance,
-                                    max_iterations=max_iterations)
-    if isinstance(problem, SampledProblem):
-        return evaluate_sampled(problem, q_filter, tolerance=tolerance, max_iterations=max_iterations)
+                    max_iterations: int) -> Any:
+    """Evaluate a problem that is not a :class:`StackedProblem` with its registered
+    evaluator: the closed loop (20), or a sampled problem (29) on the unit circle."""
+    for problem_type, evaluator in _EVALUATORS.items():
+        if isinstance(problem, problem_type):
+            return evaluator(problem, q_filter, tolerance=tolerance, max_iterations=max_iterations)
     raise TypeError(
         "problem must be an InnerLoopProblem, a ClosedLoopProblem, a "
         f"qconvex.sampled.SampledProblem or another StackedProblem, got {type(problem).__name__}"
@@ -678,7 +705,7 @@ def _evaluate_on_data(
     omega = problem.data_frequencies()
     performance, robustness = stacked_responses(problem, coefficients, omega)
     a, b = np.abs(performance), np.abs(robustness)
-    gamma, index = _grid_gamma(a, b)
+    gamma, index = grid_gamma(a, b)
     q_values = np.abs(coefficients.response(omega))
     s_values = np.abs(coefficients.sensitivity_response(omega))
     feasible = gamma > 0.0

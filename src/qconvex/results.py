@@ -5,29 +5,43 @@ Q-filter as a python-control ``TransferFunction``, its independent
 :class:`~qconvex.evaluation.Evaluation` (``design.gamma`` is the evaluator's
 verified figure, never the optimiser's own), the optimiser's claimed gamma, the
 bracket on the method's optimum, solver statistics and route-specific details.
-Designs print as short tables, plot, and serialise to JSON and back
-(:mod:`qconvex.serialization`).
+Designs print as short tables, plot, and serialise to JSON and back: the dict form
+of a design (format ``"qconvex.design"``) is written and read here
+(:func:`design_to_dict`, :func:`design_from_dict`), the JSON text by
+:mod:`qconvex.serialization`.  Route details are stored with their class name; every
+subclass of :class:`RouteDetails` is known to the reader by that name
+(:func:`detail_types`), and a class that renames a field keeps reading the old name
+(``RouteDetails.renamed_fields``).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field, fields
 from enum import Enum
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 
 import control
+import numpy as np
 
 from .evaluation import Evaluation
+from .jsonable import from_jsonable, json_text, to_jsonable, weight_from_dict, weight_to_dict
+from .plotting import plot_designs
+from .problem import InnerLoopProblem
 from .qfilter import FilterCoefficients, as_filter_coefficients
 from .structure import Structure
 
 if TYPE_CHECKING:  # pragma: no cover
     import matplotlib.figure
 
-    from .problem import InnerLoopProblem
+__all__ = ["Status", "GammaBracket", "SolverStatistics", "RouteDetails", "Design", "detail_types",
+           "details_from_dict", "design_to_dict", "design_from_dict", "FORMAT_VERSION"]
 
-__all__ = ["Status", "GammaBracket", "SolverStatistics", "RouteDetails", "Design"]
+#: Version of the ``"qconvex.design"`` dict format.
+FORMAT_VERSION = 1
+#: The route detail classes by class name (every subclass of RouteDetails).
+_DETAIL_TYPES: dict[str, type] = {}
 
 
 class Status(str, Enum):
@@ -103,7 +117,18 @@ class SolverStatistics:
 
 @dataclass(frozen=True)
 class RouteDetails:
-    """Base class of the route-specific details stored in a Design."""
+    """Base class of the route-specific details stored in a Design.
+
+    Subclasses are known to the JSON reader by their class name
+    (:func:`detail_types`); ``renamed_fields`` maps a field name written by an
+    earlier version to its current name.
+    """
+
+    renamed_fields: ClassVar[Mapping[str, str]] = {}
+
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        _DETAIL_TYPES[cls.__name__] = cls
 
     def rows(self) -> list[tuple[str, str]]:
         """(name, value) rows for :meth:`Design.summary`."""
@@ -160,7 +185,7 @@ class Design:
     bracket: GammaBracket
     claimed_gamma: float | None
     details: RouteDetails
-    problem: "InnerLoopProblem" = field(compare=False)
+    problem: InnerLoopProblem = field(compare=False)
 
     @property
     def gamma(self) -> float:
@@ -230,9 +255,7 @@ class Design:
         return self.summary()
 
     def to_dict(self) -> dict:
-        """A JSON-ready dict (see :func:`qconvex.serialization.design_to_dict`)."""
-        from .serialization import design_to_dict
-
+        """A JSON-ready dict (see :func:`design_to_dict`)."""
         return design_to_dict(self)
 
     def to_json(self, path: str | None = None) -> str:
@@ -243,9 +266,7 @@ class Design:
         path : str, optional
             File to write the text to (with a final newline).
         """
-        from .serialization import design_to_json
-
-        return design_to_json(self, path)
+        return json_text(design_to_dict(self), path)
 
     @classmethod
     def from_dict(cls, data: dict) -> "Design":
@@ -256,8 +277,6 @@ class Design:
         data : dict
             The dict from :meth:`to_dict`.
         """
-        from .serialization import design_from_dict
-
         return design_from_dict(data)
 
     def plot(self, ax: Any = None, frequencies: Any = None) -> "matplotlib.figure.Figure":
@@ -272,8 +291,6 @@ class Design:
 
         See :func:`qconvex.plotting.plot_designs`.
         """
-        from .plotting import plot_designs
-
         return plot_designs([self], ax=ax, frequencies=frequencies)
 
 
@@ -282,3 +299,128 @@ def finite_or_none(value: float | None) -> float | None:
     if value is None or not math.isfinite(value):
         return None
     return float(value)
+
+
+def detail_types() -> dict[str, type[RouteDetails]]:
+    """The route detail classes known to the reader, by class name.
+
+    Examples
+    --------
+    >>> {"RouteDetails", "SocpDetails", "HinfDetails", "ClassicalDetails"} <= set(detail_types())
+    True
+    """
+    return {"RouteDetails": RouteDetails, **_DETAIL_TYPES}
+
+
+def details_from_dict(data: Mapping[str, Any]) -> RouteDetails:
+    """Route details from their dict form (``{"type": class name, field: value, ...}``).
+
+    Parameters
+    ----------
+    data : mapping
+        The ``"details"`` entry of a stored design (parsed JSON).
+
+    Returns
+    -------
+    RouteDetails
+        Of the stored class (RouteDetails for an unknown name), with the stored
+        values; fields renamed since the file was written are read under their
+        current names, fields the class no longer has are dropped.
+    """
+    values = dict(from_jsonable(dict(data)))
+    details_class = detail_types().get(values.pop("type"), RouteDetails)
+    for old, new in details_class.renamed_fields.items():
+        if old in values and new not in values:
+            values[new] = values.pop(old)
+    known = {f.name for f in dataclasses.fields(details_class)}
+    return details_class(**{k: v for k, v in values.items() if k in known})
+
+
+def design_to_dict(design: Design) -> dict:
+    """A JSON-ready dict of a design, its problem and its evaluation.
+
+    Parameters
+    ----------
+    design : Design
+        The design.
+
+    Returns
+    -------
+    dict
+        Format ``"qconvex.design"``: the coefficients (shortest round-trip floats,
+        so a_i = b_i survives), the figures, the route details with their class name
+        and the weights.
+
+    See Also
+    --------
+    design_from_dict : the inverse.
+    """
+    transfer = design.q_filter
+    return {
+        "format": "qconvex.design",
+        "version": FORMAT_VERSION,
+        "method": design.method,
+        "structure": to_jsonable(design.structure),
+        "q_filter": {
+            "numerator": to_jsonable(np.asarray(transfer.num[0][0], dtype=float)),
+            "denominator": to_jsonable(np.asarray(transfer.den[0][0], dtype=float)),
+            "order": "descending powers of s",
+        },
+        "gamma": to_jsonable(design.gamma),
+        "claimed_gamma": to_jsonable(design.claimed_gamma),
+        "bracket": to_jsonable(design.bracket),
+        "statistics": to_jsonable(design.statistics),
+        "evaluation": to_jsonable(design.evaluation),
+        "details": {"type": type(design.details).__name__, **to_jsonable(design.details)},
+        "problem": {
+            "performance_weight": weight_to_dict(design.problem.performance_weight),
+            "robustness_weight": weight_to_dict(design.problem.robustness_weight),
+        },
+    }
+
+
+def design_from_dict(data: dict) -> Design:
+    """Rebuild a :class:`Design` from :func:`design_to_dict` output.
+
+    Parameters
+    ----------
+    data : dict
+        The dict written by :func:`design_to_dict` (or parsed from its JSON).
+
+    Returns
+    -------
+    Design
+        With bit-identical filter coefficients; the evaluation, statistics and
+        details are restored as stored (not recomputed).
+
+    Raises
+    ------
+    ValueError
+        If the dict is not a qconvex design of a known format version.
+    """
+    if data.get("format") != "qconvex.design" or data.get("version") != FORMAT_VERSION:
+        raise ValueError(
+            f"not a qconvex design (format={data.get('format')!r}, version={data.get('version')!r}); "
+            f"expected format 'qconvex.design' version {FORMAT_VERSION}"
+        )
+    problem = InnerLoopProblem(
+        weight_from_dict(data["problem"]["performance_weight"]),
+        weight_from_dict(data["problem"]["robustness_weight"]),
+    )
+    q = data["q_filter"]
+    q_filter = control.tf(list(from_jsonable(q["numerator"])), list(from_jsonable(q["denominator"])))
+    statistics = from_jsonable(data["statistics"])
+    statistics["status"] = Status(statistics["status"])
+    details = details_from_dict(data["details"])
+    bracket = from_jsonable(data["bracket"])
+    return Design(
+        method=data["method"],
+        structure=Structure(**data["structure"]),
+        q_filter=q_filter,
+        evaluation=Evaluation(**from_jsonable(data["evaluation"])),
+        statistics=SolverStatistics(**statistics),
+        bracket=GammaBracket(**bracket),
+        claimed_gamma=from_jsonable(data["claimed_gamma"]),
+        details=details,
+        problem=problem,
+    )

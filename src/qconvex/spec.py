@@ -169,7 +169,7 @@ def design_spec_from_mapping(data: Mapping[str, Any]) -> DesignSpec:
     InvalidSpecError
         Naming the first malformed field and the expected form.
     """
-    from .design import available_methods
+    from .pipeline import available_methods
 
     known = {"method", "structure", "problem", "options", "output"}
     unknown = sorted(set(data) - known)

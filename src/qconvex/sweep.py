@@ -111,7 +111,7 @@ class SweepRow:
 def sweep_jobs(spec: SweepSpec) -> list[SweepJob]:
     """The combinations of a spec, in a deterministic order (see the module notes)."""
     from .cases import load_case
-    from .design import ROUTES, available_methods
+    from .pipeline import ROUTES, available_methods
 
     case = load_case(spec.case)
     unknown = sorted(set(spec.methods) - set(available_methods()))
@@ -139,7 +139,7 @@ def run_job(job: SweepJob) -> SweepRow:
     """Run one design and turn its outcome (or error) into a row; never raises for
     errors of qconvex or of the route's options."""
     from .cases import load_case
-    from .design import design
+    from .pipeline import design
 
     base = dict(index=job.index, case=job.case, method=job.method, order=job.order,
                 relative_degree=job.relative_degree, internal_model_order=job.internal_model_order,
@@ -197,7 +197,7 @@ class SweepTable:
 
     def to_json(self, path: str | None = None) -> str:
         """JSON text (a list of records; written to ``path`` when given)."""
-        from .serialization import to_jsonable
+        from .jsonable import to_jsonable
 
         return _written(json.dumps(to_jsonable(self.records()), indent=2, allow_nan=False), path)
 

@@ -132,15 +132,15 @@ def test_socp_reports_time_limit_when_the_bandwidth_scan_was_cut_short(monkeypat
     """socp: the deadline passed before the families' scan; the route returned the
     design at the H-infinity poles with status CONVERGED (and skipped the pole
     updates), hiding that the search had been cut short."""
-    import qconvex.routes.socp as socp_route
+    import qconvex.routes.pole_choice as pole_choice
 
-    original = socp_route.bandwidth_search
+    original = pole_choice.bandwidth_search
 
     def expire_then_scan(problem, structure, family, settings, deadline, *args, **kwargs):
         deadline.time_limit = 1e-9
         return original(problem, structure, family, settings, deadline, *args, **kwargs)
 
-    monkeypatch.setattr(socp_route, "bandwidth_search", expire_then_scan)
+    monkeypatch.setattr(pole_choice, "bandwidth_search", expire_then_scan)
     result = design(JOINT_LIKE, Structure(5, 2, 1), method="socp", time_limit=60.0)
     assert result.details.pole_source == "hinf start" and result.gamma > 0
     assert result.statistics.status is Status.TIME_LIMIT
@@ -151,9 +151,9 @@ def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(
     """socp, "return what is known": the deadline expired between the bandwidth scan
     and the re-solve of its winner at the full tolerance; the re-solve found no
     filter and the route raised TimeLimitError, discarding the scan's verified design."""
-    import qconvex.routes.socp as socp_route
+    import qconvex.routes.pole_choice as pole_choice
 
-    original = socp_route.bandwidth_search
+    original = pole_choice.bandwidth_search
     scans = []
 
     def scan_then_expire(problem, structure, family, settings, deadline, *args, **kwargs):
@@ -163,7 +163,7 @@ def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(
             deadline.time_limit = 1e-9   # the limit passes right after the last scan
         return search
 
-    monkeypatch.setattr(socp_route, "bandwidth_search", scan_then_expire)
+    monkeypatch.setattr(pole_choice, "bandwidth_search", scan_then_expire)
     result = design(JOINT_LIKE, Structure(5, 2, 1), method="socp", hinf_start=False, time_limit=60.0)
     assert result.statistics.status is Status.TIME_LIMIT
     best_scan = max(max(search.gammas) for search in scans)

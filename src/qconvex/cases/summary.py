@@ -163,7 +163,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         Case names (default: all of :data:`qconvex.cases.CASE_NAMES`), optionally
         preceded by ``--no-designs`` to print the consistency table only.
     """
-    from ..design import design
+    from ..pipeline import design
     from ..structure import Structure
     from . import CASE_NAMES, load_case
 

@@ -186,7 +186,7 @@ def continuous_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
     return value, [b for b in binding if b is not None], evaluation
 
 
-def _local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> NDArray[np.int64]:
+def local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> NDArray[np.int64]:
     """Indices of local minima of ``values`` below ``threshold``, most violated first."""
     if values.size == 0:
         return np.zeros(0, dtype=int)
@@ -340,7 +340,7 @@ def design_fixed_poles(
         # base-grid check (numpy)
         ratios = base_t.ratios(best_y, formulation)
         threshold = lower * (1.0 - tol)
-        worst = _local_minima(ratios, threshold, settings.max_added)
+        worst = local_minima(ratios, threshold, settings.max_added)
         new = omega[worst]
         candidate = to_filter(best_y)
         coefficients = candidate.coefficients()
@@ -349,7 +349,7 @@ def design_fixed_poles(
             # finer windows around the base grid's minima first (numpy): a violation
             # there is found without the exact evaluator (not in the last round, which
             # must end with a verified filter)
-            centres = _local_minima(ratios, np.inf, settings.max_added)
+            centres = local_minima(ratios, np.inf, settings.max_added)
             window_w, window_r = _window_minima(problem, candidate, omega, centres, formulation)
             new = window_w[window_r < threshold]
         if new.size == 0:
@@ -363,7 +363,7 @@ def design_fixed_poles(
                 status = search.status
                 message = search.message
                 break
-            centres = _local_minima(ratios, np.inf, settings.max_added)
+            centres = local_minima(ratios, np.inf, settings.max_added)
             window_w, window_r = _window_minima(problem, candidate, omega, centres, formulation)
             extra = [w for w in binding if math.isfinite(w) and w > 0]
             if any(math.isinf(w) for w in binding):

@@ -44,6 +44,7 @@ bound infeasible (Hankel-norm closeness of Q says nothing about |W_TD Q| where
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import scipy.linalg
@@ -57,7 +58,13 @@ from ..qfilter import FilterCoefficients
 from ..results import GammaBracket, Status
 from ..structure import Structure
 
-__all__ = ["HinfPoles", "hinf_poles", "split_artefacts", "drop_fastest", "ARTEFACT_RATIO"]
+__all__ = ["HinfPoles", "hinf_poles", "split_artefacts", "drop_fastest", "ARTEFACT_RATIO", "Synthesis"]
+
+#: The full-order H-infinity synthesis :func:`hinf_poles` starts from:
+#: ``synthesise(problem, structure, deadline)`` returns an outcome with ``filter``
+#: (FilterCoefficients), ``upper_bound``, ``n_solves`` and ``details.full_order_gamma``,
+#: as :meth:`qconvex.routes.hinf.HinfRoute.solve` does (the route layer passes it in).
+Synthesis = Callable[[InnerLoopProblem, Structure, Deadline], Any]
 
 #: A pole of the H-infinity Q faster than this times the highest characteristic
 #: frequency of the weights is a synthesis artefact (see the module notes).  Measured
@@ -165,7 +172,7 @@ def _truncated_poles(a: NDArray, b: NDArray, c: NDArray, order: int) -> NDArray:
 
 
 def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadline,
-               artefact_ratio: float = ARTEFACT_RATIO) -> HinfPoles:
+               artefact_ratio: float = ARTEFACT_RATIO, *, synthesise: Synthesis) -> HinfPoles:
     """The n poles of the full-order H-infinity Q without artefacts, reduced to order n.
 
     Parameters
@@ -178,6 +185,9 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
         Budget of the H-infinity search.
     artefact_ratio : float, optional
         See :data:`ARTEFACT_RATIO`.
+    synthesise : callable
+        The full-order H-infinity synthesis (:data:`Synthesis`), run at
+        Omega(k + q, k, q).
 
     Returns
     -------
@@ -196,17 +206,16 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
     --------
     >>> from qconvex import InnerLoopProblem, Structure, integral_weight, makeweight
     >>> from qconvex.limits import Deadline
+    >>> from qconvex.routes.hinf import HinfRoute
     >>> problem = InnerLoopProblem(integral_weight(0, 1.0), makeweight(0.01, 50.0, 3.0, order=2))
-    >>> start = hinf_poles(problem, Structure(3, 2, 0), Deadline(10.0))
+    >>> start = hinf_poles(problem, Structure(3, 2, 0), Deadline(10.0), synthesise=HinfRoute().solve)
     >>> start.poles.size, bool(all(start.poles.real < 0))
     (3, True)
     """
-    from ..routes.hinf import HinfRoute  # deferred: the routes import the convex package
-
     if not (np.isfinite(artefact_ratio) and artefact_ratio > 0):
         raise ValueError(f"artefact_ratio must be finite and > 0, got {artefact_ratio!r}")
     k, q, n = structure.relative_degree, structure.internal_model_order, structure.order
-    full = HinfRoute().solve(problem, Structure(k + q, k, q), deadline)
+    full = synthesise(problem, Structure(k + q, k, q), deadline)
     coefficients = full.filter
     corners = problem.characteristic_frequencies()
     top = float(corners[-1]) if corners.size else coefficients.frequency_scale

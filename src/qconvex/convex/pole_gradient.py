@@ -50,7 +50,7 @@ from ..results import GammaBracket, Status
 from .frequency_data import AffineRows, affine_rows, apply_step
 from .parametrization import ScaledFilter
 from .pole_parameters import PoleParameters
-from .socp import SolveOutcome, SolverSettings, _cone_blocks, solve_peak
+from .socp import SolveOutcome, SolverSettings, cone_blocks, solve_peak
 
 __all__ = ["linearised_rows", "PoleGradient", "pole_gradient", "filter_at"]
 
@@ -190,11 +190,11 @@ def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structu
     optimum = apply_step(start, transform @ solution.y, free_denominator=False)
     fixed, du, dv = _pole_columns(problem, optimum, parameters, omega)
     # s = b - A x: the theta columns of A for rows (0, dU, dV) give -ds/dtheta, and b of
-    # the rows (u*, 0) at gamma = 1 gives ds/dgamma (the layout of _cone_blocks)
+    # the rows (u*, 0) at gamma = 1 gives ds/dgamma (the layout of cone_blocks)
     zero = np.zeros_like(du)
-    a_theta = _cone_blocks(AffineRows(omega, fixed.performance * 0, du, fixed.robustness * 0, dv,
+    a_theta = cone_blocks(AffineRows(omega, fixed.performance * 0, du, fixed.robustness * 0, dv,
                                       zero), gamma, formulation)[0][0][:, 1:]
-    b_gamma = _cone_blocks(AffineRows(omega, fixed.performance, zero[:, :0],
+    b_gamma = cone_blocks(AffineRows(omega, fixed.performance, zero[:, :0],
                                       fixed.robustness * 0, zero[:, :0], zero[:, :0]),
                            1.0, formulation)[1][0]
     z = solution.duals.ravel()

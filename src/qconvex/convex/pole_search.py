@@ -59,7 +59,7 @@ from ..domains import domain_of
 from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import Status
-from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
+from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
                           continuous_gamma)
 from .frequency_data import affine_rows, apply_step
 from .gamma_search import GammaSearchSettings, search_gamma
@@ -240,7 +240,7 @@ class _Search:
 
     def _violations(self, candidate: ScaledFilter, omega: NDArray, threshold: float) -> NDArray:
         ratios = self._ratios(candidate, omega)
-        return omega[_local_minima(ratios, threshold, self.settings.max_added)]
+        return omega[local_minima(ratios, threshold, self.settings.max_added)]
 
     def verify(self, point: _Point) -> _Point | None:
         """The point with its verified gamma, re-solved while the verification falls short."""

@@ -60,7 +60,7 @@ from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import Status
 from ..structure import Structure
-from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
+from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
                           design_fixed_poles)
 from .frequency_data import affine_rows, apply_step, denominator_rows
 from .gamma_search import GammaSearchSettings, search_gamma
@@ -425,7 +425,7 @@ def _checked_step(problem: StackedProblem, current: ScaledFilter, frequencies: N
         omega = base_grid(problem, settings, step.poles())
         rows = affine_rows(problem, step, omega)
         ratios = rows.ratios(np.zeros(rows.n_variables), settings.formulation)
-        worst = _local_minima(ratios, gridded * (1.0 - settings.certificate_tolerance),
+        worst = local_minima(ratios, gridded * (1.0 - settings.certificate_tolerance),
                               settings.max_added)
         if worst.size == 0:
             return step, frequencies, solves

@@ -133,7 +133,7 @@ class PeakSolution:
     duals: NDArray[np.float64] | None = None
 
 
-def _cone_blocks(rows: AffineRows, gamma: float, formulation: str) -> tuple[list, list, list]:
+def cone_blocks(rows: AffineRows, gamma: float, formulation: str) -> tuple[list, list, list]:
     """(A blocks, b blocks, cones) for the constraints of every row."""
     p = rows.n_variables
     J = rows.size
@@ -207,7 +207,7 @@ def solve_peak(
     PeakSolution
     """
     p = rows.n_variables
-    a_blocks, b_blocks, cones = _cone_blocks(rows, gamma, formulation)
+    a_blocks, b_blocks, cones = cone_blocks(rows, gamma, formulation)
     if trust_radius is not None:
         J = rows.size
         a = np.zeros((J, 3, p + 1))

@@ -5,12 +5,9 @@
 * :mod:`~qconvex.hinf.riccati`: the Riccati test and the controller, descriptor form;
 * :mod:`~qconvex.hinf.internal_model`: roots of Q and the approximation (10);
 * :mod:`~qconvex.hinf.synthesis`: the bounded gamma search with verified candidates;
-* :mod:`~qconvex.hinf.reduction`: reduction to the requested order, k and q exact;
-* :mod:`~qconvex.hinf.limit`: :func:`hinf_limit`, the full-order optimum.
+* :mod:`~qconvex.hinf.reduction`: reduction to the requested order, k and q exact.
 
-The route itself is :class:`qconvex.routes.hinf.HinfRoute` (``method="hinf"``).
+The route itself is :class:`qconvex.routes.hinf.HinfRoute` (``method="hinf"``), and
+the full-order optimum :func:`qconvex.hinf_limit` (:mod:`qconvex.physical_limit`)
+runs it through :func:`qconvex.design`; this package imports neither.
 """
-
-from .limit import HinfLimit, hinf_limit
-
-__all__ = ["HinfLimit", "hinf_limit"]

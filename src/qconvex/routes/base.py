@@ -56,7 +56,7 @@ class RouteOutcome:
 
 @dataclass(frozen=True)
 class Route(abc.ABC):
-    """A design method for problem (29) (subclass and register in qconvex.design).
+    """A design method for problem (29) (subclass and add to ``qconvex.pipeline.ROUTES``).
 
     Attributes
     ----------
@@ -71,14 +71,30 @@ class Route(abc.ABC):
     honours_internal_model : bool
         Whether the returned filter has a_i = b_i for i <= q (the regularised
         H-infinity filter of (8) does not; its design reports the q it has).
-    Either flag may be overridden by an instance property (read as
-    ``route.honours_order``), when it depends on the route's options.
+    designs_sampled : bool
+        Whether the route designs sampled filters Q(z) in the delta operator for a
+        :class:`qconvex.sampled.SampledProblem` (everything it evaluates goes through
+        the problem); the continuous-time syntheses (a continuous KYP lemma,
+        continuous Riccati equations) do not.
+    solves_closed_loop : bool
+        Whether the route solves the closed-loop problem (20) directly, on its rows
+        :class:`qconvex.closed_loop.rows.ClosedLoopRows` (a constant part W_T T0 in
+        the robustness row); the others go through (29) with derived weights.
+    needs_rational_weights : bool
+        Whether the route needs rational weights (state-space models); the others
+        also take frequency-response data.
+
+    The first two flags may be overridden by an instance property (read as
+    ``route.honours_order``), when they depend on the route's options.
     """
 
     name: ClassVar[str]
     honours_order: ClassVar[bool] = True
     honours_internal_model: ClassVar[bool] = True
     requires_classical_structure: ClassVar[bool] = False
+    designs_sampled: ClassVar[bool] = False
+    solves_closed_loop: ClassVar[bool] = False
+    needs_rational_weights: ClassVar[bool] = False
 
     @abc.abstractmethod
     def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:

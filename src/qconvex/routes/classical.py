@@ -91,6 +91,7 @@ class ClassicalRoute(Route):
 
     family: ClassVar[str]
     requires_classical_structure: ClassVar[bool] = True
+    designs_sampled: ClassVar[bool] = True
     bandwidth: float | None = None
     bandwidth_range: tuple[float, float] | None = None
     scan_points: int = 41

@@ -187,6 +187,7 @@ class HinfRoute(Route):
     """
 
     name: ClassVar[str] = "hinf"
+    needs_rational_weights: ClassVar[bool] = True
     pseudo_plant: object = None
     pseudo_plant_pole: float | None = None
     regularisation: float | None = None

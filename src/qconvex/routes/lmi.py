@@ -1,7 +1,7 @@
 """The grid-free convex route of (29): bounded-real LMI with fixed poles, gamma search.
 
 ``design(problem, structure, method="lmi", poles=..., **options)`` takes the same
-pole options as ``method="socp"`` (:class:`qconvex.routes.socp.ConvexRouteOptions`).
+pole options as ``method="socp"`` (:class:`qconvex.routes.convex_common.ConvexRouteOptions`).
 The poles are fixed or chosen exactly as there (the bandwidth search and the pole
 updates use the SOCP, whose solves are much cheaper than the SDP's); the free
 numerator is then found by the gamma search on the KYP SDP of
@@ -29,7 +29,8 @@ from ..convex.lmi import LmiProgram, affine_realization, exact_gamma
 from ..convex.parametrization import ScaledFilter
 from ..convex.socp import SolverSettings
 from .base import RouteOutcome
-from .socp import ConvexRouteOptions, SocpDetails, choose_poles
+from .convex_common import ConvexRouteOptions, SocpDetails
+from .pole_choice import choose_poles
 
 __all__ = ["LmiRoute"]
 
@@ -45,7 +46,7 @@ class LmiRoute(ConvexRouteOptions):
     ----------
     warm_start : bool, optional
         Start the gamma search from the certified SOCP filter at the same poles.
-    (all options of :class:`~qconvex.routes.socp.ConvexRouteOptions`; only the
+    (all options of :class:`~qconvex.routes.convex_common.ConvexRouteOptions`; only the
     "stacked" formulation exists for the LMI)
 
     Examples
@@ -59,6 +60,7 @@ class LmiRoute(ConvexRouteOptions):
     """
 
     name: ClassVar[str] = "lmi"
+    needs_rational_weights: ClassVar[bool] = True
     warm_start: bool = True
 
     def __post_init__(self) -> None:

@@ -11,7 +11,7 @@ problem).  :func:`design_sampled` then does what :func:`qconvex.design` does for
 1. check the structure against the problem (integrators at z = 1, |W_TD(1)| < 1)
    and the route's fixed poles (stable in the delta disc |1 + Ts p| < 1);
 2. run the route under its time limit and check the structure of its filter (k and
-   q exact, and n): :func:`qconvex.design.run_route`, shared with (29) and (20);
+   q exact, and n): :func:`qconvex.pipeline.run_route`, shared with (29) and (20);
 3. wrap the result as a :class:`~qconvex.sampled.DeltaFilter` and verify it on the
    unit circle
    (:func:`~qconvex.sampled.evaluate_sampled`; certified for rational weights, on the
@@ -37,6 +37,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InfeasibleError, InvalidStructureError
+from ..pipeline import ROUTES, make_route, register_designer, run_route
 from ..results import GammaBracket, Status
 from ..structure import Structure
 from .delta import DeltaFilter
@@ -46,8 +47,9 @@ from .results import SampledDesign
 
 __all__ = ["design_sampled", "SAMPLED_METHODS"]
 
-#: The methods that design sampled filters (the others are continuous-time only).
-SAMPLED_METHODS = ("socp", "binomial", "butterworth", "bessel")
+#: The methods that design sampled filters (the others are continuous-time only): the
+#: routes with ``designs_sampled``.
+SAMPLED_METHODS = tuple(name for name, route in ROUTES.items() if route.designs_sampled)
 
 
 def _check_fixed_poles(route: object, problem: SampledProblem, structure: Structure) -> None:
@@ -141,8 +143,6 @@ def design_sampled(
     >>> result.is_discrete, result.q_filter.dt == Ts, result.gamma > 0
     (True, True, True)
     """
-    from ..design import make_route, run_route  # the core dispatcher imports this module
-
     if not isinstance(problem, SampledProblem):
         raise TypeError(f"problem must be a SampledProblem, got {type(problem).__name__}")
     if not isinstance(structure, Structure):
@@ -172,3 +172,6 @@ def design_sampled(
         claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,
         delta_filter=delta_filter,
     )
+
+
+register_designer(SampledProblem, design_sampled)

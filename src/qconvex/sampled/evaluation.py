@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .. import polynomial
-from ..evaluation import GAMMA_TOLERANCE, MAX_GAMMA_ITERATIONS, Evaluation, _grid_gamma, evaluate
+from ..evaluation import GAMMA_TOLERANCE, MAX_GAMMA_ITERATIONS, Evaluation, evaluate, grid_gamma, register_evaluator
 from .delta import STRUCTURE_TOLERANCE, as_delta_filter
 from .frequency import from_w_plane_frequency
 from .problem import SampledProblem
@@ -235,5 +235,7 @@ def sampled_gridded_gamma(problem: SampledProblem, q_filter: object, omega: Arra
         somewhere).
     """
     performance, robustness = sampled_stacked_responses(problem, q_filter, omega)
-    return _grid_gamma(np.abs(performance), np.abs(robustness))[0]
+    return grid_gamma(np.abs(performance), np.abs(robustness))[0]
 
+
+register_evaluator(SampledProblem, evaluate_sampled)

@@ -35,7 +35,7 @@ from ..structure import Structure
 from ..weights import validate_weight
 from .domain import SampledDomain
 from .frequency import check_sampling_time, nyquist_frequency, sampled_grid, validate_sampled_grid
-from .weights import SampledWeight, _kind, validate_sampled_weight
+from .weights import SampledWeight, validate_sampled_weight, weight_kind
 
 __all__ = ["SampledProblem", "WPlaneProblem", "DATA_GRID_POINTS", "DATA_GRID_DECADES"]
 
@@ -130,7 +130,7 @@ class SampledProblem:
         object.__setattr__(self, "sampling_time", ts)
         roles = (("performance_weight W_C", self.performance_weight, True),
                  ("robustness_weight W_TD", self.robustness_weight, False))
-        kinds = [_kind(system, role, ts) for role, system, _ in roles]
+        kinds = [weight_kind(system, role, ts) for role, system, _ in roles]
         grid = self._data_grid(kinds)
         weights = [validate_sampled_weight(system, role, ts, allow_integrators=integrators, grid=grid)
                    for role, system, integrators in roles]

@@ -18,8 +18,6 @@ It serialises to JSON and back with the delta coefficients bit for bit
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -27,9 +25,10 @@ from typing import Any
 import control
 import numpy as np
 
+from ..jsonable import from_jsonable, json_text, to_jsonable, weight_from_dict, weight_to_dict
+from ..plotting import plot_designs
 from ..qfilter import FilterCoefficients
-from ..results import Design, GammaBracket, RouteDetails, SolverStatistics, Status
-from ..serialization import _from_jsonable, detail_types, to_jsonable, weight_from_dict, weight_to_dict
+from ..results import Design, GammaBracket, SolverStatistics, Status, details_from_dict
 from ..structure import Structure
 from .delta import DeltaFilter
 from .evaluation import SampledEvaluation
@@ -111,11 +110,7 @@ class SampledDesign(Design):
         path : str, optional
             File to write.
         """
-        text = json.dumps(sampled_design_to_dict(self), indent=2, allow_nan=False)
-        if path is not None:
-            with open(path, "w", encoding="utf-8") as handle:
-                handle.write(text + "\n")
-        return text
+        return json_text(sampled_design_to_dict(self), path)
 
     @classmethod
     def from_dict(cls, data: dict) -> "SampledDesign":
@@ -138,8 +133,6 @@ class SampledDesign(Design):
         frequencies : array_like, optional
             Frequencies in rad/s, at most pi / Ts (default: the problem's grid).
         """
-        from ..plotting import plot_designs
-
         if frequencies is None:
             omega = self.problem.frequency_grid(800)
         else:
@@ -161,7 +154,7 @@ def _weight_to_dict(system: Any) -> dict:
 
 def _weight_from_dict(data: dict) -> Any:
     if data["type"] == "delta_weight":
-        values = _from_jsonable({k: v for k, v in data.items() if k != "system"})
+        values = from_jsonable({k: v for k, v in data.items() if k != "system"})
         return DeltaWeight(np.array(values["zeros"], dtype=complex), np.array(values["poles"], dtype=complex),
                            float(values["gain"]), int(values["integrators"]), int(values["nyquist_zeros"]),
                            float(values["sampling_time"]), _weight_from_dict(data["system"]))
@@ -248,21 +241,18 @@ def sampled_design_from_dict(data: dict) -> SampledDesign:
     grid = stored.get("grid")
     problem = SampledProblem(
         _weight_from_dict(stored["performance_weight"]), _weight_from_dict(stored["robustness_weight"]),
-        ts, grid=None if grid is None else tuple(_from_jsonable(grid)),
+        ts, grid=None if grid is None else tuple(from_jsonable(grid)),
     )
-    delta = _from_jsonable(data["delta_filter"])
+    delta = from_jsonable(data["delta_filter"])
     delta_filter = DeltaFilter(FilterCoefficients(np.array(delta["numerator"]), np.array(delta["denominator"])), ts)
-    statistics = _from_jsonable(data["statistics"])
+    statistics = from_jsonable(data["statistics"])
     statistics["status"] = Status(statistics["status"])
-    details_data = dict(_from_jsonable(data["details"]))
-    details_class = detail_types().get(details_data.pop("type"), RouteDetails)
-    known = {f.name for f in dataclasses.fields(details_class)}
-    details = details_class(**{k: v for k, v in details_data.items() if k in known})
+    details = details_from_dict(data["details"])
     return SampledDesign(
         method=data["method"], structure=Structure(**data["structure"]),
         q_filter=delta_filter.to_transfer_function(),
-        evaluation=SampledEvaluation(**_from_jsonable(data["evaluation"])),
-        statistics=SolverStatistics(**statistics), bracket=GammaBracket(**_from_jsonable(data["bracket"])),
-        claimed_gamma=_from_jsonable(data["claimed_gamma"]), details=details, problem=problem,
+        evaluation=SampledEvaluation(**from_jsonable(data["evaluation"])),
+        statistics=SolverStatistics(**statistics), bracket=GammaBracket(**from_jsonable(data["bracket"])),
+        claimed_gamma=from_jsonable(data["claimed_gamma"]), details=details, problem=problem,
         delta_filter=delta_filter,
     )

@@ -170,7 +170,7 @@ class DeltaWeight:
                 raise InvalidWeightError(f"a weight can be scaled by a finite nonzero number, got {other!r}")
             return dataclasses.replace(self, gain=self.gain * float(other), system=self.system * float(other))
         if not isinstance(other, DeltaWeight):
-            if _kind(other, "factor", self.sampling_time) != "discrete":
+            if weight_kind(other, "factor", self.sampling_time) != "discrete":
                 raise InvalidWeightError(
                     f"a DeltaWeight multiplies numbers, DeltaWeights and discrete systems with dt = "
                     f"{self.sampling_time!r}, got {other!r}")
@@ -293,7 +293,7 @@ class CircleDataWeight:
 SampledWeight = Union[DeltaWeight, CircleDataWeight]
 
 
-def _kind(system: object, role: str, sampling_time: float) -> str:
+def weight_kind(system: object, role: str, sampling_time: float) -> str:
     """'delta', 'discrete', 'continuous' or 'data', after the checks common to all kinds."""
     if isinstance(system, DeltaWeight):
         if system.sampling_time != sampling_time:
@@ -367,7 +367,7 @@ def validate_sampled_weight(
         given without a grid.
     """
     ts = check_sampling_time(sampling_time)
-    kind = _kind(system, role, ts)
+    kind = weight_kind(system, role, ts)
     if kind == "delta":
         if system.integrators and not allow_integrators:
             raise InvalidWeightError(

@@ -1,7 +1,7 @@
 """The one entry point: ``design(problem, structure, method=..., **options)``.
 
 :func:`design` dispatches to a route (one small class per method, settings in its
-constructor), then does what every method shares, written once here:
+constructor, :data:`ROUTES`), then does what every method shares, written once here:
 
 1. check that (29) is well posed for the structure (:meth:`InnerLoopProblem.check_structure`);
 2. run the route under its time limit;
@@ -10,12 +10,21 @@ constructor), then does what every method shares, written once here:
    the gamma of (29) on continuous frequency (:func:`qconvex.evaluate`);
 4. return a :class:`Design` whose ``gamma`` is the verified figure.
 
-The problem's type decides what "verified" means, in this one place: an
-:class:`InnerLoopProblem` is problem (29); a :class:`qconvex.ClosedLoopProblem` is the
-closed-loop problem (20), designed by :func:`qconvex.closed_loop_design.design_closed_loop`
-(directly, or through (29) with derived weights) and verified by
-:func:`qconvex.closed_loop_problem.evaluate_closed_loop`.  Both use
-:func:`run_route` for the shared steps 2 and 3 (time limit, statistics, structure).
+The problem's type decides what "verified" means.  An :class:`InnerLoopProblem` is
+problem (29), designed here.  The problem families above this layer register their
+own designer with :func:`register_designer`: :mod:`qconvex.closed_loop` for the
+closed-loop problem (20) (:func:`qconvex.closed_loop.design_closed_loop`: directly, or
+through (29) with derived weights) and :mod:`qconvex.sampled` for Q(z) on the unit
+circle (:func:`qconvex.sampled.design_sampled`).  They use :func:`make_route` and
+:func:`run_route` for the shared steps 2 and 3 (options, time limit, statistics,
+structure), and each route says what it can take in class attributes
+(:class:`qconvex.routes.base.Route`: ``designs_sampled``, ``solves_closed_loop``,
+``needs_rational_weights``).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29) and structure (2).
 """
 
 from __future__ import annotations
@@ -23,9 +32,8 @@ from __future__ import annotations
 import dataclasses
 import time
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Mapping
+from typing import Any, Callable, Mapping
 
-from .closed_loop_problem import ClosedLoopProblem
 from .errors import InfeasibleError, InvalidStructureError, SolverError, TimeLimitError
 from .evaluation import evaluate
 from .limits import Deadline, check_time_limit
@@ -38,11 +46,11 @@ from .routes.lmi import LmiRoute
 from .routes.socp import SocpRoute
 from .structure import Structure
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .closed_loop_design import ClosedLoopDesign
-    from .sampled import SampledDesign, SampledProblem
+__all__ = ["design", "ROUTES", "available_methods", "route_class", "make_route", "run_route",
+           "register_designer", "Designer"]
 
-__all__ = ["design", "ROUTES", "available_methods", "make_route", "run_route"]
+#: A designer of a problem family: ``designer(problem, structure, method, **options)``.
+Designer = Callable[..., Any]
 
 #: The design methods by ``method=`` name (read-only).
 ROUTES: Mapping[str, type[Route]] = MappingProxyType({
@@ -56,13 +64,52 @@ _DEFAULT_STATUS = {InfeasibleError: Status.INFEASIBLE, TimeLimitError: Status.TI
                    SolverError: Status.SOLVER_FAILED}
 
 
+#: The designers of the problem types other than (29), by type, in registration order.
+_DESIGNERS: dict[type, Designer] = {}
+
+
 def available_methods() -> tuple[str, ...]:
-    """Names accepted by ``design(..., method=...)``."""
+    """Names accepted by ``design(..., method=...)``.
+
+    See Also
+    --------
+    route_class : the route of a name, with its capabilities.
+    """
     return tuple(ROUTES)
+
+
+def route_class(method: str) -> type[Route]:
+    """The route of ``method`` (its class: options as fields, capabilities as attributes).
+
+    Parameters
+    ----------
+    method : str
+        One of :func:`available_methods`.
+
+    Raises
+    ------
+    ValueError
+        For an unknown method.
+
+    Examples
+    --------
+    >>> route_class("socp").solves_closed_loop, route_class("hinf").needs_rational_weights
+    (True, True)
+    """
+    if method not in ROUTES:
+        raise ValueError(f"unknown method {method!r}; choose one of {available_methods()}")
+    return ROUTES[method]
 
 
 def make_route(method: str, options: Mapping[str, object]) -> Route:
     """Construct the route for ``method`` with ``options``, with clear errors.
+
+    Parameters
+    ----------
+    method : str
+        One of :func:`available_methods`.
+    options : mapping
+        The route's settings (the fields of its class).
 
     Raises
     ------
@@ -70,17 +117,46 @@ def make_route(method: str, options: Mapping[str, object]) -> Route:
         For an unknown method.
     TypeError
         For an option the method does not take (the message lists the valid ones).
+
+    See Also
+    --------
+    run_route : runs it under its time limit.
     """
-    if method not in ROUTES:
-        raise ValueError(f"unknown method {method!r}; choose one of {available_methods()}")
-    route_class = ROUTES[method]
-    valid = [f.name for f in dataclasses.fields(route_class) if f.init]
+    route_type = route_class(method)
+    valid = [f.name for f in dataclasses.fields(route_type) if f.init]
     unknown = sorted(set(options) - set(valid))
     if unknown:
         raise TypeError(
             f"design(method={method!r}) got unknown option(s) {unknown}; valid options: {valid}"
         )
-    return route_class(**options)
+    return route_type(**options)
+
+
+def register_designer(problem_type: type, designer: Designer) -> None:
+    """Let :func:`design` hand problems of ``problem_type`` to ``designer``.
+
+    Parameters
+    ----------
+    problem_type : type
+        A problem class other than :class:`InnerLoopProblem` (e.g.
+        :class:`qconvex.ClosedLoopProblem`); its subclasses are included.
+    designer : callable
+        ``designer(problem, structure, method, **options)``, returning a verified
+        design; it builds its routes with :func:`make_route` and :func:`run_route`.
+
+    Notes
+    -----
+    The problem families register at import (:mod:`qconvex.closed_loop.design`,
+    :mod:`qconvex.sampled.design`), so that this module need not know them.
+    """
+    _DESIGNERS[problem_type] = designer
+
+
+def _designer(problem: object) -> Designer | None:
+    for problem_type, designer in _DESIGNERS.items():
+        if isinstance(problem, problem_type):
+            return designer
+    return None
 
 
 def run_route(
@@ -133,11 +209,11 @@ def run_route(
 
 
 def design(
-    problem: "InnerLoopProblem | ClosedLoopProblem | SampledProblem",
+    problem: InnerLoopProblem | Any,
     structure: Structure,
     method: str,
     **options: object,
-) -> "Design | ClosedLoopDesign | SampledDesign":
+) -> Design | Any:
     """Design a Q-filter for problem (29) or (20) with the chosen method, and verify it.
 
     Parameters
@@ -145,7 +221,7 @@ def design(
     problem : InnerLoopProblem, ClosedLoopProblem or qconvex.sampled.SampledProblem
         Weights W_C and W_TD of (29); or Pn, C, W_T and W_SD of the closed-loop
         problem (20), for which the options and the result are those of
-        :func:`qconvex.closed_loop_design.design_closed_loop` (``formulation``
+        :func:`qconvex.closed_loop.design_closed_loop` (``formulation``
         "direct" or "sufficient", ``weights``); or a SampledProblem (weights on the
         unit circle, sampling time Ts), which designs a discrete Q(z) in the delta
         operator and returns a :class:`qconvex.sampled.SampledDesign`
@@ -191,13 +267,8 @@ def design(
     >>> result.gamma > 0 and result.q_filter.den[0][0].size == 3
     True
     """
-    from .sampled.problem import SampledProblem  # the sampled package builds on this module
-
-    if isinstance(problem, SampledProblem):
-        from .sampled.design import design_sampled
-
-        return design_sampled(problem, structure, method, **options)
-    if not isinstance(problem, (InnerLoopProblem, ClosedLoopProblem)):
+    designer = _designer(problem)
+    if designer is None and not isinstance(problem, InnerLoopProblem):
         raise TypeError(
             f"problem must be an InnerLoopProblem, got {type(problem).__name__} (or a "
             "ClosedLoopProblem for the closed-loop problem (20), or a "
@@ -205,12 +276,8 @@ def design(
         )
     if not isinstance(structure, Structure):
         raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")
-    if isinstance(problem, ClosedLoopProblem):
-        # imported here: closed_loop_design builds on this module (make_route,
-        # run_route and this function for the route through (29))
-        from .closed_loop_design import design_closed_loop
-
-        return design_closed_loop(problem, structure, method, **options)
+    if designer is not None:
+        return designer(problem, structure, method, **options)
     route = make_route(method, options)
     problem.check_structure(structure)
     outcome, statistics = run_route(route, problem, structure)

@@ -30,10 +30,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..problem import InnerLoopProblem
-from ..results import Design, SolverStatistics
-from ..structure import Structure
-from ..weights import RationalWeight
+from .pipeline import design
+from .problem import InnerLoopProblem
+from .results import Design, SolverStatistics
+from .structure import Structure
+from .weights import RationalWeight
 
 __all__ = ["HinfLimit", "hinf_limit"]
 
@@ -145,8 +146,6 @@ def hinf_limit(
     >>> abs(limit.gamma - 10.0) < 1e-2 and limit.upper >= 10.0  # gamma* = 1/(a c) = 10
     True
     """
-    from ..design import design  # deferred: qconvex.design imports the route that imports this package
-
     if "reduce_order" in options:
         raise TypeError("hinf_limit returns the full-order filter; reduce_order is not an option")
     performance = problem.performance

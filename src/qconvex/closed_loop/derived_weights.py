@@ -50,21 +50,23 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Protocol
 
 import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import InfeasibleError
+from ..grids import frequency_grid
+from ..problem import InnerLoopProblem
+from ..weights import validate_frequencies, validate_weight
 from . import weight_fitting
-from .closed_loop_problem import ClosedLoopProblem
-from .errors import InfeasibleError
-from .grids import frequency_grid
-from .problem import InnerLoopProblem
+from .rows import ClosedLoopRows, Precondition
 from .weight_fitting import FittedWeight
-from .weights import validate_frequencies, validate_weight
 
-__all__ = ["DerivedWeights", "derive_weights", "low_frequency_slope", "KINDS", "DEFAULT_MARGIN",
-           "DEFAULT_ROBUSTNESS_ORDER", "DEFAULT_PERFORMANCE_ORDER", "DEFAULT_DATA_POINTS"]
+__all__ = ["DerivedWeights", "ClosedLoopData", "derive_weights", "low_frequency_slope", "KINDS",
+           "DEFAULT_MARGIN", "DEFAULT_ROBUSTNESS_ORDER", "DEFAULT_PERFORMANCE_ORDER",
+           "DEFAULT_DATA_POINTS"]
 
 #: The kinds of derived weights.
 KINDS = ("rational", "data")
@@ -82,6 +84,34 @@ DEFAULT_DATA_DECADES = 3.0
 #: Decades at the low end of frequency data over which the slope of |W_SD S0| is
 #: read to choose the integrators of a W_C fitted to data.
 SLOPE_DECADES = 0.5
+
+
+class ClosedLoopData(Protocol):
+    """What :func:`derive_weights` reads of a :class:`qconvex.ClosedLoopProblem`.
+
+    Attributes
+    ----------
+    nominal_plant, controller, uncertainty_weight, sensitivity_weight : object
+        Pn, C, W_T and W_SD as given.
+    rows : ClosedLoopRows
+        The rows of (20) in the stacked form of (29).
+    precondition : Precondition
+        ||W_T T0||_inf and its verdict.
+    """
+
+    nominal_plant: object
+    controller: object
+    uncertainty_weight: object
+    sensitivity_weight: object
+    rows: ClosedLoopRows
+    precondition: Precondition
+
+    @property
+    def is_frequency_data(self) -> bool:
+        """True when an input is frequency-response data."""
+
+    def data_frequencies(self) -> NDArray[np.float64] | None:
+        """The data frequencies of a frequency-data problem, else None."""
 
 
 @dataclass(frozen=True, repr=False)
@@ -135,7 +165,7 @@ class DerivedWeights:
 
 
 def derive_weights(
-    problem: ClosedLoopProblem,
+    problem: ClosedLoopData,
     *,
     kind: str | None = None,
     margin: float = DEFAULT_MARGIN,
@@ -250,7 +280,7 @@ def derive_weights(
                           None, certified, time.perf_counter() - start)
 
 
-def _data_grid(problem: ClosedLoopProblem, frequencies: ArrayLike | None,
+def _data_grid(problem: ClosedLoopData, frequencies: ArrayLike | None,
                points: int | None) -> NDArray[np.float64]:
     """The grid of data weights: given, the data's own, or log-spaced over the band."""
     data = problem.data_frequencies()
@@ -265,7 +295,7 @@ def _data_grid(problem: ClosedLoopProblem, frequencies: ArrayLike | None,
                           DEFAULT_DATA_DECADES)
 
 
-def _bounds(problem: ClosedLoopProblem, omega: NDArray[np.float64],
+def _bounds(problem: ClosedLoopData, omega: NDArray[np.float64],
             margin: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(1 + margin) / E and (1 + margin) |W_SD S0| at the grid frequencies."""
     rows = problem.rows
@@ -291,7 +321,7 @@ def low_frequency_slope(omega: NDArray[np.float64], magnitude: NDArray[np.float6
     return max(int(round(-slope)), 0)
 
 
-def _fit_data(problem: ClosedLoopProblem, margin: float, robustness_order: int,
+def _fit_data(problem: ClosedLoopData, margin: float, robustness_order: int,
               robustness_excess: int, performance_order: int, performance_integrators: int | None,
               frequencies: ArrayLike | None, time_limit: float | None,
               ) -> tuple[FittedWeight, FittedWeight]:

@@ -9,19 +9,48 @@
   problem is a second-order cone program like (29) and needs neither the triangle
   inequality (22) nor the weights (23), (27).  The SOCP route (gamma search,
   continuous-frequency certificate, bandwidth search, pole updates) runs unchanged
-  on the rows of :class:`qconvex.closed_loop_problem.ClosedLoopRows`
-  (:mod:`qconvex.routes.closed_loop_socp`).
+  on the rows of :class:`qconvex.closed_loop.rows.ClosedLoopRows` (see "The direct
+  route" below).  The routes that can do this say so (``Route.solves_closed_loop``).
 * ``formulation="sufficient"`` (the only one of the other methods, e.g.
   ``method="hinf"``): the paper's route.  W_TD and W_C satisfying (23) and (27) are
-  derived (:func:`qconvex.derived_weights.derive_weights`: certified rational fits,
+  derived (:func:`qconvex.closed_loop.derive_weights`: certified rational fits,
   or bound data for the gridded methods), problem (29) is designed with the
   method, and the result is evaluated on (20).
 
 Whatever the route, the returned :class:`ClosedLoopDesign` carries the verified gamma
-of (20) and ||W_T T||_inf of (16) (:func:`qconvex.closed_loop_problem.evaluate_closed_loop`),
+of (20) and ||W_T T||_inf of (16) (:func:`qconvex.closed_loop.evaluate_closed_loop`),
 and for the sufficient route also the (29) design (with its own verified gamma on
 the derived weights) and the derived weights, so that the conservatism of (29) can
 be measured: gamma of (20) of the sufficient design against the direct design.
+
+The direct route
+----------------
+On a frequency grid w_j the two rows of (20) are
+
+    gamma W_SD (1 - Q) / (1 + L) = gamma W_A (1 - Q),             W_A = W_SD S0,
+    W_T (L + Q) / (1 + L)        = W_T T0 + W_B Q,                 W_B = W_T S0,
+
+with S0 = 1 / (1 + L) and T0 = L / (1 + L).  For fixed poles both are affine in the
+free numerator coefficients of Q (1 - Q = (N - M) / N with a_i = b_i for i <= q), so
+
+    || [gamma W_A (1 - Q)(j w_j); W_T T0(j w_j) + W_B Q(j w_j)] ||_2 <= t
+
+is one second-order cone per frequency: (20) on the grid is exactly the cone
+program of (29) with W_C -> W_SD / (1 + L), W_TD -> W_T / (1 + L) and a constant
+W_T T0 in the robustness row (also in the pole-update map, where the constant
+multiplies rho = N / N_k; see :mod:`qconvex.convex.frequency_data`).  The paper's
+relaxation |L + Q| <= |L| + |Q| (22), which leads to (23)-(29), is not needed.  The
+SOCP route's certificate verifies (20) with the exact evaluator on the rows; the
+design is then verified again, with the internal stability of the loop with DOB.
+
+This module registers :func:`design_closed_loop` with :func:`qconvex.pipeline.design`.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 2, equations (20)-(29).
+.. [2] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2 (second-order cone programs).
 """
 
 from __future__ import annotations
@@ -32,20 +61,20 @@ from typing import Any, Mapping
 
 import control
 
-from .closed_loop_problem import ClosedLoopEvaluation, ClosedLoopProblem, evaluate_closed_loop
+from .. import pipeline
+from ..errors import InfeasibleError, InvalidWeightError
+from ..qfilter import FilterCoefficients, as_filter_coefficients
+from ..results import Design, GammaBracket, RouteDetails, SolverStatistics, Status
+from ..structure import Structure
 from .derived_weights import DerivedWeights
-from .errors import InfeasibleError, InvalidWeightError
-from .qfilter import FilterCoefficients, as_filter_coefficients
-from .results import Design, GammaBracket, RouteDetails, SolverStatistics, Status
-from .routes.closed_loop_socp import DIRECT_METHODS, solve_direct
-from .structure import Structure
+from .evaluation import ClosedLoopEvaluation, evaluate_closed_loop
+from .problem import ClosedLoopProblem
 
-__all__ = ["ClosedLoopDesign", "design_closed_loop", "FORMULATIONS", "RATIONAL_WEIGHT_METHODS"]
+__all__ = ["ClosedLoopDesign", "design_closed_loop", "FORMULATIONS"]
 
-#: ``formulation=`` values for a closed-loop problem.
+#: ``formulation=`` values for a closed-loop problem: (20) itself, or the paper's
+#: sufficient route through (29).
 FORMULATIONS = ("direct", "sufficient")
-#: Methods that need rational derived weights (no frequency data).
-RATIONAL_WEIGHT_METHODS = ("hinf", "lmi")
 
 
 @dataclass(frozen=True, repr=False)
@@ -228,21 +257,20 @@ def design_closed_loop(
     >>> direct.gamma >= paper.gamma >= paper.inner_gamma > 0
     True
     """
-    from .design import ROUTES, available_methods
-
-    if method not in ROUTES:
-        raise ValueError(f"unknown method {method!r}; choose one of {available_methods()}")
+    route = pipeline.route_class(method)
     if formulation is None:
-        formulation = "direct" if method in DIRECT_METHODS else "sufficient"
+        formulation = "direct" if route.solves_closed_loop else "sufficient"
     if formulation not in FORMULATIONS:
         raise ValueError(
             f"formulation must be one of {FORMULATIONS} for a closed-loop problem, got "
             f"{formulation!r} (the SOCP's cone form is always 'stacked' here)"
         )
     if formulation == "direct":
-        if method not in DIRECT_METHODS:
+        if not route.solves_closed_loop:
+            direct = " or ".join(f"method={name!r}" for name, other in pipeline.ROUTES.items()
+                                 if other.solves_closed_loop)
             raise ValueError(
-                f"only method='socp' solves (20) directly (both rows are affine in Q on a "
+                f"only {direct} solves (20) directly (both rows are affine in Q on a "
                 f"grid); method {method!r} goes through (29): use formulation='sufficient'"
             )
         if weights is not None:
@@ -254,7 +282,12 @@ def design_closed_loop(
 
 def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str,
                    options: Mapping[str, object]) -> ClosedLoopDesign:
-    outcome, statistics = solve_direct(problem, structure, method, options)
+    """(20) on its rows with the route (see "The direct route" in the module notes)."""
+    route = pipeline.make_route(method, options)
+    if getattr(route, "formulation", "stacked") != "stacked":
+        raise ValueError("(20) is a stacked norm; the direct route uses the 'stacked' cone form")
+    problem.check_structure(structure)
+    outcome, statistics = pipeline.run_route(route, problem.rows, structure)
     evaluation = evaluate_closed_loop(problem, outcome.filter)
     if not evaluation.feasible:
         raise InfeasibleError(
@@ -274,16 +307,15 @@ def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str
 def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method: str,
                        weights: DerivedWeights | Mapping[str, Any] | None,
                        options: Mapping[str, object]) -> ClosedLoopDesign:
-    from .design import design
-
     problem.check_structure(structure)
+    route = pipeline.route_class(method)
     start = time.perf_counter()
     if isinstance(weights, DerivedWeights):
         derived = weights
         derivation_time = 0.0
     else:
         settings = dict(weights or {})
-        if method in RATIONAL_WEIGHT_METHODS and problem.is_frequency_data \
+        if route.needs_rational_weights and problem.is_frequency_data \
                 and settings.get("kind", "data") != "rational":
             raise InvalidWeightError(
                 f"method {method!r} needs rational weights W_TD, W_C, but this closed-loop "
@@ -299,12 +331,12 @@ def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method:
         # deadline only between refinements) where they had returned designs in 1.1 s
         derived = problem.derive_weights(**settings)
         derivation_time = time.perf_counter() - start
-    if method in RATIONAL_WEIGHT_METHODS and derived.problem.is_frequency_data:
+    if route.needs_rational_weights and derived.problem.is_frequency_data:
         raise InvalidWeightError(
             f"method {method!r} needs rational weights W_TD, W_C, but the derived weights are "
             "frequency data; derive them with kind='rational'"
         )
-    inner = design(derived.problem, structure, method, **options)
+    inner = pipeline.design(derived.problem, structure, method, **options)
     evaluation = evaluate_closed_loop(problem, inner.coefficients)
     statistics = SolverStatistics(
         wall_time=inner.statistics.wall_time + derivation_time,
@@ -320,3 +352,6 @@ def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method:
         bracket=GammaBracket(evaluation.gamma, None), claimed_gamma=None,
         details=inner.details, problem=problem, inner_design=inner, derived_weights=derived,
     )
+
+
+pipeline.register_designer(ClosedLoopProblem, design_closed_loop)

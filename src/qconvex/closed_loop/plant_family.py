@@ -50,12 +50,13 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .closed_loop import UnstableLoopError, _factors, _roots, _unstable
-from .closed_loop_problem import ClosedLoopProblem, nominal_loop_poles
-from .errors import InvalidStructureError
-from .qfilter import as_filter_coefficients
+from ..errors import InvalidStructureError
+from ..qfilter import as_filter_coefficients
+from ..weights import validate_frequencies
+from .evaluation import nominal_loop_poles
+from .factors import UnstableLoopError, factors, roots, unstable
+from .problem import ClosedLoopProblem
 from .simulation import simulate_sensor_noise, simulate_step_disturbance
-from .weights import validate_frequencies
 
 __all__ = [
     "PlantCheck",
@@ -391,7 +392,7 @@ def check_plant_family(
     pade = _pade(delay, pade_order) if delay > 0 else None
     nominal_poles = problem.outer_closed_loop_poles if coefficients is None \
         else nominal_loop_poles(problem, coefficients)
-    nominal_stable = not bool(np.any(_unstable(nominal_poles)))
+    nominal_stable = not bool(np.any(unstable(nominal_poles)))
     checks = []
     for name, plant in zip(names, plants):
         error = plant(1j * omega) * np.exp(-1j * omega * delay) / nominal - 1.0
@@ -476,11 +477,12 @@ def nyquist_unstable_poles(
     if problem.is_frequency_data:
         raise InvalidStructureError("nyquist_unstable_poles needs a rational Pn and C")
     coefficients = None if q_filter is None else as_filter_coefficients(q_filter)
-    nominal = problem._nominal
-    assert nominal is not None and problem._loop is not None
-    factors = _factors(plant, "plant P")
-    shared = nominal.poles[_unstable(nominal.poles)].tolist()
-    for pole in factors.poles[_unstable(factors.poles)]:
+    loop = problem.outer_loop
+    assert loop is not None
+    nominal = loop.nominal
+    plant_factors = factors(plant, "plant P")
+    shared = nominal.poles[unstable(nominal.poles)].tolist()
+    for pole in plant_factors.poles[unstable(plant_factors.poles)]:
         match = [i for i, other in enumerate(shared)
                  if abs(other - pole) <= NYQUIST_POLE_MATCH * max(abs(pole), 1.0)]
         if not match:
@@ -491,18 +493,18 @@ def nyquist_unstable_poles(
         gain = problem.loop_gain(w)
         q_values = 0.0 if coefficients is None else coefficients.response(w)
         complementary = (gain + q_values) / (1.0 + gain)
-        error = factors.response(w) * np.exp(-1j * w * delay) / nominal.response(w) - 1.0
+        error = plant_factors.response(w) * np.exp(-1j * w * delay) / nominal.response(w) - 1.0
         return 1.0 + complementary * error
 
-    roots = [factors.poles, factors.zeros, nominal.poles, nominal.zeros,
-             problem._loop.poles, problem._loop.zeros, problem._loop.closed_loop_poles]
+    marks = [plant_factors.poles, plant_factors.zeros, nominal.poles, nominal.zeros,
+             loop.factors.poles, loop.factors.zeros, loop.closed_loop_poles]
     if coefficients is not None:
-        roots += [coefficients.poles(), _roots(coefficients.numerator)]
+        marks += [coefficients.poles(), roots(coefficients.numerator)]
     base = validate_frequencies(frequencies, "frequencies") if frequencies is not None \
         else _grid(problem, coefficients, None)
     omega = np.unique(np.concatenate([
         np.logspace(math.log10(base[0]) - NYQUIST_LOW_DECADES, math.log10(base[0]), 31), base,
-        _resonance_points(np.concatenate(roots)),
+        _resonance_points(np.concatenate(marks)),
     ]))
     omega = omega[(omega > 0) & np.isfinite(omega)]
     values = return_difference(omega)

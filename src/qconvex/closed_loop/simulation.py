@@ -30,14 +30,18 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from .closed_loop import LOOP_INPUTS, DobLoop, UnstableLoopError
+from ..realization import Realization
+from .factors import UnstableLoopError
+from .interconnection import LOOP_INPUTS, LoopStability
 
 __all__ = [
+    "SimulatedLoop",
     "SimulationResult",
     "simulate",
     "simulate_step_disturbance",
@@ -51,6 +55,21 @@ __all__ = [
 DEFAULT_POINTS = 2001
 #: Simulation steps per noise sample in :func:`simulate_sensor_noise`.
 DEFAULT_STEPS_PER_SAMPLE = 4
+
+
+class SimulatedLoop(Protocol):
+    """What the simulations read of a loop: a :class:`qconvex.closed_loop.DobLoop`.
+
+    Attributes
+    ----------
+    realization : Realization
+        The closed loop in state space, inputs (r, d, n), outputs (y, u, d_hat).
+    """
+
+    realization: Realization
+
+    def stability(self) -> LoopStability:
+        """Internal stability of the loop (the eigenvalues of its A)."""
 
 
 def _frozen(values: ArrayLike) -> NDArray[np.float64]:
@@ -215,7 +234,7 @@ def _discretise(a: NDArray, b: NDArray, step: float) -> tuple[NDArray, NDArray]:
 
 
 def simulate(
-    loop: DobLoop,
+    loop: SimulatedLoop,
     t: ArrayLike,
     *,
     reference: ArrayLike | None = None,
@@ -304,7 +323,7 @@ def simulate(
 
 
 def simulate_step_disturbance(
-    loop: DobLoop,
+    loop: SimulatedLoop,
     duration: float,
     *,
     amplitude: float = 1.0,
@@ -348,6 +367,7 @@ def simulate_step_disturbance(
     --------
     >>> import control
     >>> s = control.tf('s')
+    >>> from qconvex import DobLoop
     >>> loop = DobLoop(1 / s, control.tf(2.0, 1), 1 / (0.1 * s + 1))
     >>> result = simulate_step_disturbance(loop, 10.0)
     >>> abs(result.final_error) < 1e-8, round(result.peak_error, 4)
@@ -364,7 +384,7 @@ def simulate_step_disturbance(
 
 
 def simulate_sensor_noise(
-    loop: DobLoop,
+    loop: SimulatedLoop,
     duration: float,
     *,
     rms: float,
@@ -412,6 +432,7 @@ def simulate_sensor_noise(
     --------
     >>> import control
     >>> s = control.tf('s')
+    >>> from qconvex import DobLoop
     >>> loop = DobLoop(1 / s, control.tf(2.0, 1), 1 / (0.1 * s + 1))
     >>> a = simulate_sensor_noise(loop, 1.0, rms=0.01, sample_time=1e-3, seed=7)
     >>> b = simulate_sensor_noise(loop, 1.0, rms=0.01, sample_time=1e-3, seed=7)
