@@ -35,6 +35,11 @@ def test_a_design_written_before_the_layout_change_loads(name: str) -> None:
     assert np.asarray(design.q_filter.den[0][0]).tolist() == data["q_filter"]["denominator"]
     assert type(design.details).__name__ == data["details"]["type"]
     assert json.loads(design.to_json())["q_filter"] == data["q_filter"]
+    stored = {k: v for k, v in data["details"].items() if k != "type"}
+    if "formulation" in stored:  # the SOCP's cone form, renamed cone_form
+        assert design.details.cone_form == stored.pop("formulation")
+    written = json.loads(design.to_json())["details"]
+    assert {k: written[k] for k in stored} == stored
 
 
 def test_the_sampled_design_written_before_the_layout_change_loads() -> None:
@@ -44,3 +49,4 @@ def test_the_sampled_design_written_before_the_layout_change_loads() -> None:
     assert design.delta_filter.numerator.tolist() == data["delta_filter"]["numerator"]
     assert design.delta_filter.denominator.tolist() == data["delta_filter"]["denominator"]
     assert type(design.details).__name__ == data["details"]["type"] == "SocpDetails"
+    assert design.details.cone_form == data["details"]["formulation"] == "stacked"

@@ -94,7 +94,7 @@ def test_lmi_warm_start_never_loses_to_the_socp() -> None:
     socp = design(problem, structure, method="socp", poles="bessel", bandwidth=40.0)
     lmi = design(problem, structure, method="lmi", poles="bessel", bandwidth=40.0)
     assert lmi.gamma >= socp.gamma * (1 - 1e-9)
-    assert lmi.details.formulation == "lmi"
+    assert lmi.details.cone_form == "lmi"
     assert lmi.details.grid_size == 0
 
 
@@ -108,10 +108,10 @@ def test_lmi_rejects_frequency_data() -> None:
         design(problem, Structure(3, 2, 0), method="lmi", poles="binomial", bandwidth=20.0)
 
 
-def test_lmi_rejects_separate_formulation() -> None:
+def test_lmi_rejects_separate_cone_form() -> None:
     problem = InnerLoopProblem(integral_weight(0, 1.0), ROBUSTNESS)
     with pytest.raises(ValueError, match="stacked norm of \\(29\\) only"):
-        design(problem, Structure(3, 2, 0), method="lmi", formulation="separate")
+        design(problem, Structure(3, 2, 0), method="lmi", cone_form="separate")
 
 
 def test_lmi_with_a_regularised_integral_weight_matches_the_socp() -> None:

@@ -121,13 +121,13 @@ def test_certificate_catches_a_coarse_grid() -> None:
     assert certified.gamma > uncertified.gamma
 
 
-def test_separate_formulation_is_recorded_and_verified() -> None:
+def test_separate_cone_form_is_recorded_and_verified() -> None:
     structure = Structure(4, 2, 1)
     problem = problem_for(1)
     stacked = design(problem, structure, method="socp", poles="binomial", bandwidth=20.0)
     separate = design(problem, structure, method="socp", poles="binomial", bandwidth=20.0,
-                      formulation="separate")
-    assert separate.details.formulation == "separate"
+                      cone_form="separate")
+    assert separate.details.cone_form == "separate"
     # separate cones are a relaxation of the stacked norm: claimed >= stacked optimum,
     # but the verified (stacked) gamma of its filter cannot beat the stacked design
     assert separate.claimed_gamma >= stacked.gamma * (1 - 1e-3)
@@ -302,7 +302,7 @@ def test_round_trip_keeps_details() -> None:
     (dict(poles=[-1.0 + 1j, -2.0, -3.0]), InvalidStructureError, "conjugate pairs"),
     (dict(denominator=[1.0, -1.0, 1.0, 1.0]), InvalidStructureError, "must be stable"),
     (dict(denominator=[1.0, 1.0]), InvalidStructureError, "n \\+ 1 = 4"),
-    (dict(formulation="sum"), ValueError, "formulation must be one of"),
+    (dict(cone_form="sum"), ValueError, "cone_form must be one of"),
     (dict(trust_radius=1.5), ValueError, "trust_radius"),
     (dict(bandwidth=-1.0), ValueError, "bandwidth must be finite"),
     (dict(tolerance=2.0), ValueError, "tolerance must be in"),
@@ -313,6 +313,20 @@ def test_round_trip_keeps_details() -> None:
 def test_option_errors(options: dict, error: type, match: str) -> None:
     with pytest.raises(error, match=match):
         design(problem_for(0), Structure(3, 2, 0), method="socp", **options)
+
+
+def test_the_old_name_of_the_cone_form_is_accepted_with_a_warning() -> None:
+    """``formulation=`` meant the SOCP's cone form before it was renamed ``cone_form=``
+    (``formulation`` is the closed-loop keyword "direct" | "sufficient")."""
+    structure, problem = Structure(4, 2, 1), problem_for(1)
+    with pytest.warns(DeprecationWarning, match=r"formulation=\.\.\.\) is deprecated: the option is now cone_form="):
+        old = design(problem, structure, method="socp", poles="binomial", bandwidth=20.0,
+                     formulation="separate")
+    new = design(problem, structure, method="socp", poles="binomial", bandwidth=20.0,
+                 cone_form="separate")
+    assert old.details.cone_form == "separate" and old.gamma == new.gamma
+    with pytest.raises(TypeError, match="got both formulation= and cone_form="):
+        design(problem, structure, method="socp", formulation="separate", cone_form="separate")
 
 
 def test_scaled_filter_round_trip_is_exact() -> None:

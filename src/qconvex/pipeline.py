@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
+import warnings
 from types import MappingProxyType
 from typing import Any, Callable, Mapping
 
@@ -116,13 +117,21 @@ def make_route(method: str, options: Mapping[str, object]) -> Route:
     ValueError
         For an unknown method.
     TypeError
-        For an option the method does not take (the message lists the valid ones).
+        For an option the method does not take (the message lists the valid ones),
+        or an option given under both its old and its new name.
+
+    Warns
+    -----
+    DeprecationWarning
+        For an option under its old name (``Route.renamed_options``, e.g. the SOCP's
+        ``formulation=`` that is now ``cone_form=``); it is passed on under the new one.
 
     See Also
     --------
     run_route : runs it under its time limit.
     """
     route_type = route_class(method)
+    options = _renamed(method, route_type, options)
     valid = [f.name for f in dataclasses.fields(route_type) if f.init]
     unknown = sorted(set(options) - set(valid))
     if unknown:
@@ -130,6 +139,24 @@ def make_route(method: str, options: Mapping[str, object]) -> Route:
             f"design(method={method!r}) got unknown option(s) {unknown}; valid options: {valid}"
         )
     return route_type(**options)
+
+
+def _renamed(method: str, route_type: type[Route], options: Mapping[str, object]) -> Mapping[str, object]:
+    """The options with old names (``route_type.renamed_options``) under their new ones."""
+    renamed = {old: new for old, new in route_type.renamed_options.items() if old in options}
+    if not renamed:
+        return options
+    options = dict(options)
+    for old, new in renamed.items():
+        if new in options:
+            raise TypeError(f"design(method={method!r}) got both {old}= and {new}=; {old}= is the "
+                            f"old name of {new}=, give {new}= only")
+        warnings.warn(
+            f"design(method={method!r}, {old}=...) is deprecated: the option is now {new}= "
+            f"({old}= is the closed-loop keyword 'direct' | 'sufficient' of a ClosedLoopProblem)",
+            DeprecationWarning, stacklevel=4)
+        options[new] = options.pop(old)
+    return options
 
 
 def register_designer(problem_type: type, designer: Designer) -> None:

@@ -2,7 +2,7 @@
 
 A :class:`SweepSpec` names a built-in case and the axes to sweep: methods,
 internal-model orders q, orders n (as n - k - q), relative degrees k and any route
-option (pole family, bandwidth, grid density, lambda, formulation, ...).  The
+option (pole family, bandwidth, grid density, lambda, cone form, ...).  The
 combinations are the Cartesian product of the axes, restricted per method to
 
 * the options that method's route accepts (an option axis is ignored for methods

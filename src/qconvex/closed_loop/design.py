@@ -217,8 +217,8 @@ def design_closed_loop(
         Default: certified rational fits for a rational problem, bound data for a
         frequency-data problem.
     **options
-        The route's options (as for (29); the SOCP keeps its "stacked" cone form,
-        which is (20) itself in the direct route).
+        The route's options (as for (29); the direct route needs the SOCP's
+        ``cone_form="stacked"``, which is (20) itself).
 
     Returns
     -------
@@ -263,7 +263,8 @@ def design_closed_loop(
     if formulation not in FORMULATIONS:
         raise ValueError(
             f"formulation must be one of {FORMULATIONS} for a closed-loop problem, got "
-            f"{formulation!r} (the SOCP's cone form is always 'stacked' here)"
+            f"{formulation!r} (the SOCP's cone form is the option cone_form=; the direct "
+            "route needs the 'stacked' one)"
         )
     if formulation == "direct":
         if not route.solves_closed_loop:
@@ -284,7 +285,7 @@ def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str
                    options: Mapping[str, object]) -> ClosedLoopDesign:
     """(20) on its rows with the route (see "The direct route" in the module notes)."""
     route = pipeline.make_route(method, options)
-    if getattr(route, "formulation", "stacked") != "stacked":
+    if getattr(route, "cone_form", "stacked") != "stacked":
         raise ValueError("(20) is a stacked norm; the direct route uses the 'stacked' cone form")
     problem.check_structure(structure)
     outcome, statistics = pipeline.run_route(route, problem.rows, structure)

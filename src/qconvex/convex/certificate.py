@@ -63,7 +63,7 @@ class FixedPoleSettings:
 
     Attributes
     ----------
-    formulation : {"stacked", "separate"}
+    cone_form : {"stacked", "separate"}
         One cone per frequency for the stacked norm of (29), or separate cones for
         |W_TD Q| <= 1 and gamma |W_C (1 - Q)| <= 1.
     grid_points : int
@@ -86,7 +86,7 @@ class FixedPoleSettings:
         Limits of each cone solve.
     """
 
-    formulation: str = "stacked"
+    cone_form: str = "stacked"
     grid_points: int = 1000
     grid_decades: float = 3.0
     grid: tuple[float, ...] | None = None
@@ -110,7 +110,7 @@ class FixedPoleResult:
         The same, assembled with :func:`qconvex.make_q_filter` (None when no filter
         passed the base-grid check: then ``verified_gamma`` is 0).
     verified_gamma : float
-        Its gamma on continuous frequency (for the chosen formulation; at the data
+        Its gamma on continuous frequency (for the chosen cone form; at the data
         frequencies for frequency-data weights).
     gridded_gamma : float
         Its gamma on the final active grid (the solver's own figure).
@@ -162,8 +162,8 @@ def base_grid(problem: StackedProblem, settings: FixedPoleSettings,
 
 
 def continuous_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
-                     formulation: str) -> tuple[float, list[float], Evaluation | None]:
-    """The verified gamma of a formulation and the frequencies that bind it.
+                     cone_form: str) -> tuple[float, list[float], Evaluation | None]:
+    """The verified gamma of a cone form and the frequencies that bind it.
 
     A candidate the evaluator cannot verify (SolverError: inconsistent norms on an
     ill-conditioned realisation) counts as gamma 0, with no binding frequency and
@@ -173,7 +173,7 @@ def continuous_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
         evaluation = evaluate(problem, coefficients)
     except SolverError:
         return 0.0, [], None
-    if formulation == "stacked":
+    if cone_form == "stacked":
         value = evaluation.gamma
         binding = [evaluation.binding_frequency]
     else:
@@ -198,20 +198,20 @@ def local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> N
 
 
 def _window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
-                   centres: NDArray[np.int64], formulation: str) -> tuple[NDArray, NDArray]:
+                   centres: NDArray[np.int64], cone_form: str) -> tuple[NDArray, NDArray]:
     """Minima of the ratio on fine windows around the given base-grid indices."""
     low = grid[np.maximum(centres - 1, 0)]
     high = grid[np.minimum(centres + 1, grid.size - 1)]
     fractions = np.linspace(0.0, 1.0, _WINDOW_POINTS)
     windows = np.exp(np.log(low)[:, None] + np.log(high / low)[:, None] * fractions[None, :])
     rows = affine_rows(problem, current, windows.ravel())
-    ratios = rows.ratios(np.zeros(rows.n_variables), formulation).reshape(windows.shape)
+    ratios = rows.ratios(np.zeros(rows.n_variables), cone_form).reshape(windows.shape)
     best = np.argmin(ratios, axis=1)
     index = np.arange(centres.size)
     return windows[index, best], ratios[index, best]
 
 
-def _fixed_filter(problem: StackedProblem, start: ScaledFilter, formulation: str,
+def _fixed_filter(problem: StackedProblem, start: ScaledFilter, cone_form: str,
                   omega: NDArray[np.float64]) -> FixedPoleResult:
     """n = k + q: the poles fix the whole filter (no free numerator coefficient).
 
@@ -221,7 +221,7 @@ def _fixed_filter(problem: StackedProblem, start: ScaledFilter, formulation: str
     evaluated exactly, and its verified gamma is both the lower and the upper end.
     """
     coefficients = start.coefficients()
-    verified, _, evaluation = continuous_gamma(problem, coefficients, formulation)
+    verified, _, evaluation = continuous_gamma(problem, coefficients, cone_form)
     common = dict(filter=start, gridded_gamma=verified, active_grid=np.zeros(0),
                   base_grid_size=int(omega.size), n_solves=0, n_iterations=0, n_refinements=0,
                   certified=True)
@@ -236,7 +236,7 @@ def _fixed_filter(problem: StackedProblem, start: ScaledFilter, formulation: str
                                    f"the poles fix the whole filter (n = k + q) and its "
                                    f"||{problem.ROW_LABELS[1]}||_inf = "
                                    f"{evaluation.robustness_norm:.6g} >= 1"), **common)
-    upper = evaluation.gamma_upper if formulation == "stacked" else verified
+    upper = evaluation.gamma_upper if cone_form == "stacked" else verified
     return FixedPoleResult(coefficients=coefficients, verified_gamma=verified, upper=upper,
                            status=Status.CONVERGED,
                            message="the poles fix the whole filter (n = k + q): evaluated exactly",
@@ -278,7 +278,7 @@ def design_fixed_poles(
     structure = denominator.structure
     start = ScaledFilter(structure, denominator.frequency_scale, denominator.denominator,
                          np.zeros(structure.free_coefficients))
-    formulation = settings.formulation
+    cone_form = settings.cone_form
     certify = not problem.is_frequency_data
     if not domain_of(problem).is_stable(start.poles()):
         # only possible in a domain whose stable region is bounded (a sampled problem's
@@ -320,11 +320,11 @@ def design_fixed_poles(
         active_rows = rows_at(frequencies)
         probe = lower * (1.0 - tol)
         if best_y is not None:
-            lower = active_rows.achieved_gamma(best_y, formulation)
+            lower = active_rows.achieved_gamma(best_y, cone_form)
         search = search_gamma(
-            lambda g: solve_peak(active_rows, g, settings.solver, formulation,
+            lambda g: solve_peak(active_rows, g, settings.solver, cone_form,
                                  time_limit=deadline.remaining()),
-            lambda y: active_rows.achieved_gamma(y, formulation),
+            lambda y: active_rows.achieved_gamma(y, cone_form),
             settings.search, deadline, lower=lower, best=best_y, upper=upper, probe=probe,
         )
         n_solves += search.n_solves
@@ -338,7 +338,7 @@ def design_fixed_poles(
             status, message = search.status, search.message or "no feasible filter found"
             break
         # base-grid check (numpy)
-        ratios = base_t.ratios(best_y, formulation)
+        ratios = base_t.ratios(best_y, cone_form)
         threshold = lower * (1.0 - tol)
         worst = local_minima(ratios, threshold, settings.max_added)
         new = omega[worst]
@@ -350,11 +350,11 @@ def design_fixed_poles(
             # there is found without the exact evaluator (not in the last round, which
             # must end with a verified filter)
             centres = local_minima(ratios, np.inf, settings.max_added)
-            window_w, window_r = _window_minima(problem, candidate, omega, centres, formulation)
+            window_w, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
             new = window_w[window_r < threshold]
         if new.size == 0:
             if certify:
-                verified, binding, _ = continuous_gamma(problem, coefficients, formulation)
+                verified, binding, _ = continuous_gamma(problem, coefficients, cone_form)
             else:
                 verified, binding = float(np.min(ratios)), []
             if best is None or verified > best[0]:
@@ -364,7 +364,7 @@ def design_fixed_poles(
                 message = search.message
                 break
             centres = local_minima(ratios, np.inf, settings.max_added)
-            window_w, window_r = _window_minima(problem, candidate, omega, centres, formulation)
+            window_w, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
             extra = [w for w in binding if math.isfinite(w) and w > 0]
             if any(math.isinf(w) for w in binding):
                 extra.append(float(omega[-1] * 10.0))
@@ -393,7 +393,7 @@ def design_fixed_poles(
         # exact evaluation does.  Only as a fallback: the cone solution's grid and
         # duals feed the pole search (measured: using the shortcut always cut the
         # closed-loop socp (20) design at Omega(3, 2, 1) from 570 to 72)
-        exact = _fixed_filter(problem, start, formulation, omega)
+        exact = _fixed_filter(problem, start, cone_form, omega)
         return dataclasses.replace(exact, n_solves=n_solves, n_iterations=n_iterations,
                                    outcomes=tuple(outcomes))
     return FixedPoleResult(

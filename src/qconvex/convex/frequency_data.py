@@ -54,10 +54,10 @@ from ..domains import domain_of
 from ..problem import StackedProblem
 from .parametrization import ScaledFilter, orthonormal_transform
 
-__all__ = ["AffineRows", "affine_rows", "denominator_rows", "apply_step", "FORMULATIONS"]
+__all__ = ["AffineRows", "affine_rows", "denominator_rows", "apply_step", "CONE_FORMS"]
 
-#: The two cone formulations: one stacked cone per frequency, or two separate ones.
-FORMULATIONS = ("stacked", "separate")
+#: The two cone forms: one stacked cone per frequency, or two separate ones.
+CONE_FORMS = ("stacked", "separate")
 
 
 @dataclass(frozen=True)
@@ -117,7 +117,7 @@ class AffineRows:
                 self.robustness + self.robustness_matrix @ z,
                 1.0 + self.denominator_matrix @ z)
 
-    def ratios(self, z: ArrayLike, formulation: str = "stacked") -> NDArray[np.float64]:
+    def ratios(self, z: ArrayLike, cone_form: str = "stacked") -> NDArray[np.float64]:
         """The largest gamma each row allows for the filter at z (0 where none does).
 
         Notes
@@ -129,18 +129,18 @@ class AffineRows:
         u, v, rho = self.values(z)
         a, b, r = np.abs(u), np.abs(v), np.abs(rho)
         with np.errstate(divide="ignore", invalid="ignore"):
-            if formulation == "stacked":
+            if cone_form == "stacked":
                 bound = np.sqrt(np.maximum(r**2 - b**2, 0.0)) / a
             else:
                 bound = r / a
         bound = np.where(b >= r, 0.0, bound)
         return np.where(np.isnan(bound), np.inf, bound)
 
-    def achieved_gamma(self, z: ArrayLike, formulation: str = "stacked") -> float:
+    def achieved_gamma(self, z: ArrayLike, cone_form: str = "stacked") -> float:
         """min over the rows of :meth:`ratios`: the gamma the filter at z achieves here."""
         if self.size == 0:
             return float("inf")
-        return float(np.min(self.ratios(z, formulation)))
+        return float(np.min(self.ratios(z, cone_form)))
 
     def conditioning_transform(self) -> NDArray[np.float64]:
         """The orthonormalising transform of the stacked real map (see parametrization)."""

@@ -138,7 +138,7 @@ class PoleGradient:
 
 def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structure,
                   omega: ArrayLike, gamma: float, settings: SolverSettings = SolverSettings(),
-                  formulation: str = "stacked") -> PoleGradient:
+                  cone_form: str = "stacked") -> PoleGradient:
     """d t*(gamma, theta) / d theta and d t* / d gamma from the cone duals (module notes).
 
     Parameters
@@ -155,7 +155,7 @@ def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structu
         > 0; near gamma*(theta) for :attr:`PoleGradient.log_gamma_gradient`.
     settings : SolverSettings, optional
         Solver limits.
-    formulation : {"stacked", "separate"}, optional
+    cone_form : {"stacked", "separate"}, optional
         Cone form (:mod:`.socp`).
 
     Returns
@@ -180,7 +180,7 @@ def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structu
     start = filter_at(parameters, structure)
     rows = affine_rows(problem, start, omega)
     transform = rows.conditioning_transform()
-    solution = solve_peak(rows.transformed(transform), gamma, settings, formulation)
+    solution = solve_peak(rows.transformed(transform), gamma, settings, cone_form)
     if solution.outcome is not SolveOutcome.SOLVED or solution.duals is None:
         raise SolverError(
             f"the peak program at gamma = {gamma:.6g} was not solved to tolerance "
@@ -193,10 +193,10 @@ def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structu
     # the rows (u*, 0) at gamma = 1 gives ds/dgamma (the layout of cone_blocks)
     zero = np.zeros_like(du)
     a_theta = cone_blocks(AffineRows(omega, fixed.performance * 0, du, fixed.robustness * 0, dv,
-                                      zero), gamma, formulation)[0][0][:, 1:]
+                                      zero), gamma, cone_form)[0][0][:, 1:]
     b_gamma = cone_blocks(AffineRows(omega, fixed.performance, zero[:, :0],
                                       fixed.robustness * 0, zero[:, :0], zero[:, :0]),
-                           1.0, formulation)[1][0]
+                           1.0, cone_form)[1][0]
     z = solution.duals.ravel()
     return PoleGradient(gamma=float(gamma), peak=float(solution.t),
                         peak_gradient=z @ a_theta, peak_slope=float(-z @ b_gamma))

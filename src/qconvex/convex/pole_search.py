@@ -199,7 +199,7 @@ class _Search:
 
     def _ratios(self, candidate: ScaledFilter, omega: NDArray) -> NDArray:
         rows = affine_rows(self.problem, candidate, omega)
-        return rows.ratios(np.zeros(rows.n_variables), self.settings.formulation)
+        return rows.ratios(np.zeros(rows.n_variables), self.settings.cone_form)
 
     def solve(self, parameters: PoleParameters, probe: float | None,
               active: NDArray) -> _Point | None:
@@ -207,7 +207,7 @@ class _Search:
         start = filter_at(parameters, self.structure)
         if not self.domain.is_stable(start.poles()):
             return None
-        formulation = self.settings.formulation
+        cone_form = self.settings.cone_form
         tol = self.settings.certificate_tolerance
         point = None
         for _ in range(self.settings.max_refinements):
@@ -215,9 +215,9 @@ class _Search:
             transform = rows.conditioning_transform()
             rows_t = rows.transformed(transform)
             result = search_gamma(
-                lambda g: solve_peak(rows_t, g, self.settings.solver, formulation,
+                lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
                                      time_limit=self.deadline.remaining()),
-                lambda y: rows_t.achieved_gamma(y, formulation), self.exact, self.deadline,
+                lambda y: rows_t.achieved_gamma(y, cone_form), self.exact, self.deadline,
                 probe=probe,
             )
             self.solves += result.n_solves
@@ -252,7 +252,7 @@ class _Search:
                 verified, binding = float(np.min(self._ratios(point.filter, omega))), []
             else:
                 verified, binding, _ = continuous_gamma(self.problem, coefficients,
-                                                        self.settings.formulation)
+                                                        self.settings.cone_form)
             if verified >= point.gamma * (1.0 - tol) or self.problem.is_frequency_data:
                 return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
             extra = np.array([w for w in binding if math.isfinite(w) and w > 0], dtype=float)
@@ -282,11 +282,11 @@ class _Search:
             numerator.robustness_matrix.real, numerator.robustness_matrix.imag]))
         rows_t = rows.transformed(transform)
         ball = (np.eye(rows_t.n_variables)[:m], radius)
-        formulation = self.settings.formulation
+        cone_form = self.settings.cone_form
         result = search_gamma(
-            lambda g: solve_peak(rows_t, g, self.settings.solver, formulation,
+            lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
                                  time_limit=self.deadline.remaining(), ball=ball),
-            lambda y: rows_t.achieved_gamma(y, formulation), self.model, self.deadline,
+            lambda y: rows_t.achieved_gamma(y, cone_form), self.model, self.deadline,
             lower=point.gamma, best=np.zeros(rows_t.n_variables),
         )
         self.solves += result.n_solves

@@ -358,7 +358,7 @@ def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: ND
     rows_t = rows.transformed(transform)
     # rho(inf) - 1 = da'_n / a'_n, in the coordinates y
     leading = transform[n - 1, :] / current.denominator[-1]
-    formulation = settings.formulation
+    cone_form = settings.cone_form
 
     domain = domain_of(problem)
 
@@ -366,14 +366,14 @@ def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: ND
         candidate = apply_step(current, transform @ y, free_denominator=True)
         if not domain.is_stable(candidate.poles()):
             return 0.0
-        return rows_t.achieved_gamma(y, formulation)
+        return rows_t.achieved_gamma(y, cone_form)
 
-    start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), formulation)
+    start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), cone_form)
     stability = domain.stability_grid(frequencies, current.poles())
     # rho only: the weights need not be known on the stability grid (frequency data)
     stability_rows = (denominator_rows(current, domain.variable(stability)) @ transform).real
     result = search_gamma(
-        lambda g: solve_peak(rows_t, g, settings.solver, formulation, trust_radius=trust_radius,
+        lambda g: solve_peak(rows_t, g, settings.solver, cone_form, trust_radius=trust_radius,
                              leading_row=leading, time_limit=deadline.remaining(),
                              stability_rows=stability_rows),
         achieved, search, deadline, lower=start_gamma, best=np.zeros(rows_t.n_variables),
@@ -421,10 +421,10 @@ def _checked_step(problem: StackedProblem, current: ScaledFilter, frequencies: N
         if step is None or deadline.expired():
             return step, frequencies, solves
         gridded = affine_rows(problem, step, frequencies).achieved_gamma(
-            np.zeros(step.structure.free_coefficients), settings.formulation)
+            np.zeros(step.structure.free_coefficients), settings.cone_form)
         omega = base_grid(problem, settings, step.poles())
         rows = affine_rows(problem, step, omega)
-        ratios = rows.ratios(np.zeros(rows.n_variables), settings.formulation)
+        ratios = rows.ratios(np.zeros(rows.n_variables), settings.cone_form)
         worst = local_minima(ratios, gridded * (1.0 - settings.certificate_tolerance),
                               settings.max_added)
         if worst.size == 0:

@@ -133,7 +133,7 @@ class PeakSolution:
     duals: NDArray[np.float64] | None = None
 
 
-def cone_blocks(rows: AffineRows, gamma: float, formulation: str) -> tuple[list, list, list]:
+def cone_blocks(rows: AffineRows, gamma: float, cone_form: str) -> tuple[list, list, list]:
     """(A blocks, b blocks, cones) for the constraints of every row."""
     p = rows.n_variables
     J = rows.size
@@ -152,7 +152,7 @@ def cone_blocks(rows: AffineRows, gamma: float, formulation: str) -> tuple[list,
     au, bu = block(u, U, gamma)
     av, bv = block(v, V, 1.0)
     zero = np.zeros((J, 1))
-    if formulation == "stacked":
+    if cone_form == "stacked":
         a = np.concatenate([head, au, av], axis=1).reshape(J * 5, p + 1)
         b = np.concatenate([zero, bu, bv], axis=1).reshape(J * 5)
         cones = [clarabel.SecondOrderConeT(5)] * J
@@ -167,7 +167,7 @@ def solve_peak(
     rows: AffineRows,
     gamma: float,
     settings: SolverSettings,
-    formulation: str = "stacked",
+    cone_form: str = "stacked",
     trust_radius: float | None = None,
     leading_row: NDArray[np.float64] | None = None,
     time_limit: float | None = None,
@@ -185,7 +185,7 @@ def solve_peak(
         >= 0.
     settings : SolverSettings
         Iteration, time and tolerance limits.
-    formulation : {"stacked", "separate"}
+    cone_form : {"stacked", "separate"}
         One 5-cone per frequency, or two 3-cones.
     trust_radius : float, optional
         r of the trust region |rho_j - 1| <= r (pole update only).
@@ -207,7 +207,7 @@ def solve_peak(
     PeakSolution
     """
     p = rows.n_variables
-    a_blocks, b_blocks, cones = cone_blocks(rows, gamma, formulation)
+    a_blocks, b_blocks, cones = cone_blocks(rows, gamma, cone_form)
     if trust_radius is not None:
         J = rows.size
         a = np.zeros((J, 3, p + 1))
@@ -275,7 +275,7 @@ def solve_peak(
     lower = float(solution.obj_val_dual) if outcome is SolveOutcome.SOLVED else None
     duals = None
     if outcome is SolveOutcome.SOLVED:
-        width = 5 if formulation == "stacked" else 6
+        width = 5 if cone_form == "stacked" else 6
         duals = np.asarray(solution.z, dtype=float)[: rows.size * width].reshape(rows.size, width)
     return PeakSolution(
         gamma=float(gamma), outcome=outcome,

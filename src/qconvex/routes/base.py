@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import abc
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, Mapping
 
 from ..limits import Deadline
 from ..problem import InnerLoopProblem
@@ -84,6 +84,10 @@ class Route(abc.ABC):
         Whether the route needs rational weights (state-space models); the others
         also take frequency-response data.
 
+    renamed_options : mapping
+        Old option names still accepted by :func:`qconvex.pipeline.make_route`, with
+        a DeprecationWarning, mapped to their current names.
+
     The first two flags may be overridden by an instance property (read as
     ``route.honours_order``), when they depend on the route's options.
     """
@@ -95,6 +99,7 @@ class Route(abc.ABC):
     designs_sampled: ClassVar[bool] = False
     solves_closed_loop: ClassVar[bool] = False
     needs_rational_weights: ClassVar[bool] = False
+    renamed_options: ClassVar[Mapping[str, str]] = {}
 
     @abc.abstractmethod
     def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar, Mapping
 
 import numpy as np
 
 from ..convex.certificate import FixedPoleSettings
-from ..convex.frequency_data import FORMULATIONS
+from ..convex.frequency_data import CONE_FORMS
 from ..convex.gamma_search import GammaSearchSettings
 from ..convex.pole_search import PoleSearchSettings
 from ..convex.socp import SolverSettings
@@ -51,9 +52,11 @@ class SocpDetails(RouteDetails):
 
     Attributes
     ----------
-    formulation : str
+    cone_form : str
         "stacked" (one cone per frequency) or "separate" (|W_TD Q| and
         gamma |W_C (1 - Q)| bounded separately); "lmi" for the grid-free route.
+        (Earlier versions wrote it as ``formulation``; such files
+        load, see ``renamed_fields``.)
     pole_source : str
         "poles", "denominator", "family" (given bandwidth), "bandwidth search",
         "hinf" (``poles="hinf"``), "hinf start" (the default search's best start was
@@ -101,7 +104,9 @@ class SocpDetails(RouteDetails):
         The verified gamma each of them reached (same order).
     """
 
-    formulation: str
+    renamed_fields: ClassVar[Mapping[str, str]] = {"formulation": "cone_form"}
+
+    cone_form: str
     pole_source: str
     family: str | None
     bandwidth: float | None
@@ -167,8 +172,12 @@ class ConvexRouteOptions(Route):
         r in (0, 1) of the convex-concave trust region |N / N_k - 1| <= r.
     update_tolerance : float, optional
         Relative gain below which the pole search stops.
-    formulation : {"stacked", "separate"}, optional
-        Cone form of (29) on the grid (SOCP and pole search).
+    cone_form : {"stacked", "separate"}, optional
+        Cone form of (29) on the grid (SOCP and pole search): one second-order cone
+        per frequency for the stacked norm, or |W_TD Q| and gamma |W_C (1 - Q)|
+        bounded by separate cones.  (Its old name ``formulation=`` is still
+        accepted, with a DeprecationWarning: ``formulation`` is the closed-loop
+        keyword "direct" | "sufficient" of :func:`qconvex.closed_loop.design_closed_loop`.)
     grid : sequence of float, optional
         Base grid (rad/s); default ``grid_points`` log-spaced points.
     grid_points : int, optional
@@ -207,6 +216,8 @@ class ConvexRouteOptions(Route):
     with status TIME_LIMIT).
     """
 
+    renamed_options: ClassVar[Mapping[str, str]] = {"formulation": "cone_form"}
+
     poles: object = None
     denominator: tuple[float, ...] | None = None
     bandwidth: float | None = None
@@ -219,7 +230,7 @@ class ConvexRouteOptions(Route):
     pole_radius: float = 0.5
     trust_radius: float = 0.9
     update_tolerance: float = 1e-3
-    formulation: str = "stacked"
+    cone_form: str = "stacked"
     grid: tuple[float, ...] | None = None
     grid_points: int = 1000
     grid_decades: float = 3.0
@@ -266,8 +277,8 @@ class ConvexRouteOptions(Route):
         self.pole_search_settings()
         if not 0 < self.trust_radius < 1:
             raise ValueError(f"trust_radius must be in (0, 1), got {self.trust_radius!r}")
-        if self.formulation not in FORMULATIONS:
-            raise ValueError(f"formulation must be one of {FORMULATIONS}, got {self.formulation!r}")
+        if self.cone_form not in CONE_FORMS:
+            raise ValueError(f"cone_form must be one of {CONE_FORMS}, got {self.cone_form!r}")
         if self.grid_points < 2 or self.initial_points < 2:
             raise ValueError("grid_points and initial_points must be >= 2, got "
                              f"{self.grid_points!r} and {self.initial_points!r}")
@@ -288,7 +299,7 @@ class ConvexRouteOptions(Route):
         if tolerance is not None:
             certificate = max(certificate, tolerance)
         return FixedPoleSettings(
-            formulation=self.formulation, grid_points=self.grid_points,
+            cone_form=self.cone_form, grid_points=self.grid_points,
             grid_decades=self.grid_decades, grid=self.grid, initial_points=self.initial_points,
             certificate_tolerance=certificate, max_refinements=self.max_refinements,
             search=GammaSearchSettings(tolerance=tol, max_solves=self.max_solves),

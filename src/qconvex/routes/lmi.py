@@ -47,7 +47,7 @@ class LmiRoute(ConvexRouteOptions):
     warm_start : bool, optional
         Start the gamma search from the certified SOCP filter at the same poles.
     (all options of :class:`~qconvex.routes.convex_common.ConvexRouteOptions`; only the
-    "stacked" formulation exists for the LMI)
+    "stacked" cone form exists for the LMI)
 
     Examples
     --------
@@ -65,9 +65,9 @@ class LmiRoute(ConvexRouteOptions):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.formulation != "stacked":
+        if self.cone_form != "stacked":
             raise ValueError("method='lmi' solves the stacked norm of (29) only; "
-                             f"got formulation={self.formulation!r}")
+                             f"got cone_form={self.cone_form!r}")
 
     def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
         """Fix or choose the poles, then bisect on the KYP SDP; see the module docstring."""
@@ -110,7 +110,7 @@ class LmiRoute(ConvexRouteOptions):
         feasible = [g for g, t in zip(search.gammas, search.peaks) if t <= 1.0]
         claimed = max(feasible) if feasible else search.lower
         details = SocpDetails(
-            formulation="lmi", pole_source=choice.source, family=choice.family,
+            cone_form="lmi", pole_source=choice.source, family=choice.family,
             bandwidth=choice.bandwidth, poles=tuple(complex(p) for p in final.poles()),
             gridded_gamma=claimed, grid_size=0, base_grid_size=0, n_refinements=0,
             certified=True, upper_bound=search.upper, gamma_path=choice.gamma_path,

@@ -70,7 +70,7 @@ class SocpRoute(ConvexRouteOptions):
             "frequency-data weights: solved and verified only at the data frequencies; no "
             "certificate between them is possible")
         details = SocpDetails(
-            formulation=self.formulation, pole_source=choice.source, family=choice.family,
+            cone_form=self.cone_form, pole_source=choice.source, family=choice.family,
             bandwidth=choice.bandwidth, poles=tuple(complex(p) for p in result.filter.poles()),
             gridded_gamma=result.gridded_gamma, grid_size=int(result.active_grid.size),
             base_grid_size=result.base_grid_size, n_refinements=result.n_refinements,
