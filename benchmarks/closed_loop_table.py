@@ -13,7 +13,7 @@ method the table prints:
   weights (the figure the route optimised);
 * ||W_T T||: ||W_T T||_inf of (16) (< 1: robustly stable for every |Delta| <= |W_T|);
 * stable: loops with DOB internally stable over the case's perturbation set, by the
-  Nyquist criterion with the exact delay (qconvex.plant_family); a "*" marks a filter
+  Nyquist criterion with the exact delay (qconvex.closed_loop.plant_family); a "*" marks a filter
   for which the state-space eigenvalues (Pade delay of order 6) disagree for some
   plant (their step/noise figures are then missing: "nan"); max|dT|: the worst
   small-gain figure max_w |Delta_i(jw) T(jw)| of (14) over the set (exact delay,
@@ -30,7 +30,7 @@ Methods: ``binomial`` (classical, n = k + q only, through (29)); ``hinf`` (the
 paper's H-infinity synthesis through (29), full order; the order column says it;
 "reduced": balanced truncation to n and re-verification, for n > k + q);
 ``socp (29) fit``: the SOCP on (29) with the certified rational weights of
-:mod:`qconvex.derived_weights`; ``socp (29) data``: the SOCP on (29) with the bound
+:mod:`qconvex.closed_loop.derived_weights`; ``socp (29) data``: the SOCP on (29) with the bound
 data 1.1/E and 1.1 |W_SD S0| as weights; ``socp (20)``: the direct SOCP of (20);
 ``socp (20) same poles``: the direct SOCP at the poles the ``socp (29) fit`` design
 ended with (conservatism of (29) at equal poles, no pole search; only for

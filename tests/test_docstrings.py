@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import inspect
+import pathlib
 import re
 
 import pytest
@@ -189,19 +190,25 @@ def test_the_checker_catches_an_undocumented_argument() -> None:
 # ------------------------------------------------------------ runnable Examples
 
 
+#: Every module of the package, subpackages included (their Examples run too).
 MODULES = sorted(
-    module_name
-    for module_name in (
-        "qconvex." + path.stem
-        for path in __import__("pathlib").Path(qconvex.__file__).parent.glob("*.py")
-        if path.stem != "__init__"
-    )
+    info.name for info in __import__("pkgutil").walk_packages(qconvex.__path__, prefix="qconvex.")
 )
+
+
+def test_every_module_of_the_package_is_walked() -> None:
+    files = {
+        ".".join(path.relative_to(pathlib.Path(qconvex.__file__).parent.parent).with_suffix("").parts)
+        .removesuffix(".__init__")
+        for path in pathlib.Path(qconvex.__file__).parent.rglob("*.py")
+    }
+    assert set(MODULES) == files - {"qconvex"}
 
 
 @pytest.mark.parametrize("module_name", MODULES)
 def test_docstring_examples_run(module_name: str) -> None:
-    """The Examples sections are doctests (design()'s failed before the 0 dB crossing fix)."""
+    """The Examples sections of every module are doctests (design()'s once failed before
+    the 0 dB crossing fix; those of convex/, hinf/, routes/ and cases/ once never ran)."""
     import doctest
     import importlib
 

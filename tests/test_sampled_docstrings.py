@@ -1,17 +1,14 @@
 """The docstring rules of ``test_docstrings.py`` applied to :mod:`qconvex.sampled`.
 
-Every object in ``qconvex.sampled.__all__`` has a docstring, every argument of its
-functions, constructors and public methods is documented, and the Examples of every
-module of the subpackage run as doctests.
+Every object in ``qconvex.sampled.__all__`` has a docstring and every argument of its
+functions, constructors and public methods is documented.  (The Examples of every
+module of the package, this subpackage included, run in ``test_docstrings.py``.)
 """
 
 from __future__ import annotations
 
 import dataclasses
-import doctest
-import importlib
 import inspect
-import pathlib
 
 import pytest
 
@@ -22,8 +19,6 @@ EXPORTED = [(name, getattr(qconvex.sampled, name)) for name in qconvex.sampled._
 FUNCTIONS = [(name, obj) for name, obj in EXPORTED if inspect.isfunction(obj)]
 CLASSES = [(name, obj) for name, obj in EXPORTED if inspect.isclass(obj)]
 METHODS = sorted({name: member for _, cls in CLASSES for name, member in own_methods(cls)}.items())
-MODULES = sorted("qconvex.sampled." + path.stem
-                 for path in pathlib.Path(qconvex.sampled.__file__).parent.glob("*.py"))
 
 
 @pytest.mark.parametrize(("name", "obj"), EXPORTED, ids=[name for name, _ in EXPORTED])
@@ -55,10 +50,3 @@ def test_public_methods_are_documented(name, member):
     assert function.__doc__ and function.__doc__.strip(), name
     if not isinstance(member, property):
         assert not missing(function, function.__doc__), name
-
-
-@pytest.mark.parametrize("module_name", MODULES)
-def test_docstring_examples_run(module_name):
-    module = importlib.import_module(module_name)
-    result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
-    assert result.failed == 0, f"{result.failed} of {result.attempted} examples failed in {module_name}"

@@ -13,22 +13,37 @@ Closed-loop analysis (paper Section 2, :mod:`qconvex.closed_loop`): DobLoop,
 loop_stability, loop_sensitivity (18), loop_complementary_sensitivity (13),
 loop_frequency_response, loop_peaks, robust_stability_norm (16), inner_loop_bound
 E(w) (23), check_robustness_weight (23), check_performance_weight (27); and the
-time-domain simulation of the loop (:mod:`qconvex.simulation`).
+time-domain simulation of the loop (:mod:`qconvex.closed_loop.simulation`).
 
-Weights of (23) and (27) from the outer loop (:mod:`qconvex.weight_fitting`):
+Weights of (23) and (27) from the outer loop (:mod:`qconvex.closed_loop.weight_fitting`):
 bound_data (frequency data for the gridded methods), robustness_weight_from_bound
 and performance_weight_from_sensitivity (stable minimum-phase rational fits,
 certified on continuous frequency by :mod:`qconvex.magnitude_bounds`),
 certify_robustness_weight, certify_performance_weight, fit_upper_bound.
 
-The closed-loop design problem (20) (:mod:`qconvex.closed_loop_problem`,
-:mod:`qconvex.closed_loop_design`): ClosedLoopProblem (Pn, C, W_T, W_SD; checks the
+The closed-loop design problem (20) (:mod:`qconvex.closed_loop.problem`,
+:mod:`qconvex.closed_loop.design`): ClosedLoopProblem (Pn, C, W_T, W_SD; checks the
 precondition ||W_T T0||_inf < 1), ``design(closed_loop_problem, structure,
 method=..., formulation="direct" | "sufficient")`` returning a ClosedLoopDesign,
 ``evaluate(closed_loop_problem, q)`` returning a ClosedLoopEvaluation (verified gamma
 of (20), ||W_T T||_inf of (16)), derive_weights / DerivedWeights (W_TD, W_C of (23),
 (27) for the route through (29)); and the checks against the real plant family
-(:mod:`qconvex.plant_family`): check_plant_family, low_frequency_attenuation.
+(:mod:`qconvex.closed_loop.plant_family`): check_plant_family, low_frequency_attenuation.
+
+Layout
+------
+The folders are layers and every import points down (``tests/test_layers.py``):
+foundations (errors, limits, polynomial, realization, norms, formatting, jsonable,
+plotting, magnitude_bounds/), the problem model (structure, qfilter, weights,
+families, problem, grids, domains, export), the yardstick (evaluation, results,
+serialization), the algorithms (hinf/, convex/), the routes (routes/), the entry
+point (pipeline, physical_limit), the problem families (closed_loop/, sampled/) and
+the tools (cases/, compare, sweep, spec, cli).  This module re-exports the public API.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability".
 """
 
 from .closed_loop import (

@@ -7,13 +7,13 @@ independent yardsticks, whatever produced it:
   weights (:func:`qconvex.evaluate`), and ||W_TD Q||_inf;
 * gamma (20): the verified gamma of the closed-loop problem (20) with the case's
   Pn, C, W_T and W_SD, and ||W_T T||_inf of (16)
-  (:func:`qconvex.closed_loop_problem.evaluate_closed_loop`);
+  (:func:`qconvex.closed_loop.evaluate_closed_loop`);
 * the low-frequency disturbance attenuation 20 log10 |S(j w_d)| of (18) and the
   DOB's share 20 log10 |1 - Q(j w_d)|, at w_d = w_c / 10
-  (:func:`qconvex.plant_family.low_frequency_attenuation`);
+  (:func:`qconvex.closed_loop.low_frequency_attenuation`);
 * the -3 dB bandwidth of Q, the peak of |1 - Q|, the design time and number of
   solves; optionally the stability over the case's perturbation set
-  (:func:`qconvex.plant_family.check_plant_family`, Nyquist with the exact delay).
+  (:func:`qconvex.closed_loop.check_plant_family`, Nyquist with the exact delay).
 
 The variants (:data:`DEFAULT_VARIANTS`): the classical filters at n = k + q, the
 H-infinity synthesis at full order and reduced to n, the SOCP with fixed family

@@ -232,6 +232,10 @@ def stacked_responses(
     Returns
     -------
     performance_row, robustness_row : ndarray of complex
+
+    See Also
+    --------
+    gridded_gamma : the gamma of (29) from these rows on a grid.
     """
     coefficients = as_filter_coefficients(q_filter)
     omega = np.asarray(omega, dtype=float)
@@ -263,6 +267,11 @@ def gridded_gamma(problem: StackedProblem, q_filter: object, omega: ArrayLike) -
         min over the grid of sqrt(1 - |W_TD Q|^2) / |W_C (1 - Q)|, or 0 if
         |W_TD Q| >= 1 at a grid point.  Every grid gives an upper bound on the
         gamma that :func:`evaluate` certifies on continuous frequency.
+
+    See Also
+    --------
+    evaluate : the certified gamma on continuous frequency.
+    stacked_responses : the rows it is computed from.
     """
     performance, robustness = stacked_responses(problem, q_filter, omega)
     return grid_gamma(np.abs(performance), np.abs(robustness))[0]
@@ -365,6 +374,12 @@ def evaluate(
     InvalidStructureError
         If Q is not a SISO continuous proper filter, or W_TD Q is improper (W_TD
         grows faster than Q decays).
+
+    See Also
+    --------
+    gridded_gamma : the same gamma at given frequencies only (an upper bound).
+    stacked_responses : the two rows of (29) at given frequencies.
+    qconvex.design : designs whose gamma is this figure.
 
     Notes
     -----
@@ -474,7 +489,7 @@ def _cross_check(problem: StackedProblem, coefficients: FilterCoefficients,
     below a value its row attains, or a certified gamma above the pointwise gamma of
     (29) at one frequency (which bounds the true gamma from above), can only come from
     a failed norm computation on an ill-conditioned realisation; it is an error, never
-    a reported figure (issue 7: no unverified claims).  Measured cost: 1.0 ms of a
+    a reported figure (no unverified claims).  Measured cost: 1.0 ms of a
     25 ms evaluation (two-inertia joint, n = 6, machine under load): 4 %.
     """
     corners = [weight.corner_frequencies for weight in problem._weights()]

@@ -11,7 +11,20 @@ internal-model condition (7) holds exactly and the relative degree is n - q:
 * Bessel: N(s) = the Bessel polynomial with its -3 dB point at w_b (``norm="mag"``).
 
 All denominators are normalised to a_0 = 1.  For q >= 1 the numerator lifts |Q|
-above 1 near the bandwidth (binomial n = 3, q = 1: +2.27 dB; DESIGN.md section 4).
+above 1 near the bandwidth (measured: binomial n = 3, q = 1, +2.27 dB), the price of
+the q + 1 zeros of 1 - Q at s = 0.
+
+References
+----------
+.. [1] K. Umeno and Y. Hori, "Robust speed control of DC servomotors using modern
+   two degrees-of-freedom controller design", IEEE Transactions on Industrial
+   Electronics 38(5), 1991 (the binomial Q-filters).
+.. [2] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", introduction (the classical filters as the baseline).
+
+See Also
+--------
+qconvex.routes.classical : the bandwidth tuning of these filters for (29).
 """
 
 from __future__ import annotations
@@ -56,6 +69,10 @@ def family_poles(family: str, order: int, bandwidth: float) -> NDArray[np.comple
     ------
     ValueError
         For an unknown family, n < 1 or a non-positive bandwidth.
+
+    See Also
+    --------
+    family_denominator : the same family as a polynomial.
     """
     _check(family, order, bandwidth)
     if family == "binomial":
@@ -89,6 +106,11 @@ def family_denominator(family: str, order: int, bandwidth: float) -> NDArray[np.
     ------
     ValueError
         For an unknown family, n < 1 or a non-positive bandwidth.
+
+    See Also
+    --------
+    family_poles : the same polynomial by its roots.
+    classical_filter : the Q-filter on it.
 
     Notes
     -----
@@ -127,6 +149,11 @@ def classical_filter(family: str, structure: Structure, bandwidth: float) -> Fil
     InvalidStructureError
         If n != k + q: a classical filter has no free numerator coefficient, so its
         relative degree is n - q.
+
+    See Also
+    --------
+    family_denominator : the denominator alone.
+    family_poles : its poles.
 
     Examples
     --------

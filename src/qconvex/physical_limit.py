@@ -1,8 +1,9 @@
 """The physical limit: the full-order H-infinity optimum of (29) for a relative degree.
 
 With a stable pseudo plant the H-infinity synthesis ranges over every stable Q of
-relative degree >= k, so its optimum bounds the gamma of any fixed-order filter of
-Omega(n, k, q) (DESIGN.md section 1).  :func:`hinf_limit` runs the H-infinity route
+relative degree >= k (Q = P~ Y, Y stable: :mod:`qconvex.hinf.pseudo_plant`), so its
+optimum bounds the gamma of any fixed-order filter of Omega(n, k, q), whatever n and
+q.  :func:`hinf_limit` runs the H-infinity route
 at full order and returns both ends of what is known:
 
 * ``gamma``: the verified gamma of (29) that the full-order Q reaches on the user's
@@ -24,6 +25,14 @@ of the Riccati test, whose verdicts are trusted only outside noise; see
 :mod:`qconvex.hinf.riccati`).  When W_TD is strictly proper and W_C strictly proper
 the relaxed problem has D12 = 0 and no certified bound exists: ``upper`` then falls
 back to the synthesis problem's bound and ``upper_certified`` is False.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1.
+.. [2] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing
+   controllers that satisfy an H-infinity-norm bound and relations to risk
+   sensitivity", Systems & Control Letters 11 (1988) 167-172.
 """
 
 from __future__ import annotations
@@ -136,6 +145,10 @@ def hinf_limit(
         As :func:`qconvex.design` with ``method="hinf"`` (they carry the bracket).
     TypeError
         For ``reduce_order`` or an unknown option.
+
+    See Also
+    --------
+    qconvex.design : ``method="hinf"``, the route it runs at full order.
 
     Examples
     --------

@@ -66,7 +66,7 @@ _DEFAULT_STATUS = {InfeasibleError: Status.INFEASIBLE, TimeLimitError: Status.TI
 
 
 #: The designers of the problem types other than (29), by type, in registration order.
-_DESIGNERS: dict[type, Designer] = {}
+_FAMILIES: dict[type, Designer] = {}
 
 
 def available_methods() -> tuple[str, ...]:
@@ -176,11 +176,11 @@ def register_designer(problem_type: type, designer: Designer) -> None:
     The problem families register at import (:mod:`qconvex.closed_loop.design`,
     :mod:`qconvex.sampled.design`), so that this module need not know them.
     """
-    _DESIGNERS[problem_type] = designer
+    _FAMILIES[problem_type] = designer
 
 
 def _designer(problem: object) -> Designer | None:
-    for problem_type, designer in _DESIGNERS.items():
+    for problem_type, designer in _FAMILIES.items():
         if isinstance(problem, problem_type):
             return designer
     return None
@@ -285,6 +285,12 @@ def design(
         (carries the status and statistics).
     TypeError, ValueError
         For unknown methods or options.
+
+    See Also
+    --------
+    qconvex.evaluate : the independent verification every design goes through.
+    qconvex.hinf_limit : the full-order H-infinity optimum, an upper limit for the gamma of (29).
+    available_methods : the names accepted by ``method=``.
 
     Examples
     --------

@@ -20,7 +20,12 @@ Admissible weights (checked here, with messages that say how to fix them):
 :class:`StackedProblem` is the form every evaluator and gridded method reads:
 || [gamma W_A (1 - Q); W_B Q + c] ||_inf < 1, of which (29) is the case c = 0 and
 the closed-loop problem (20) another instance (c = W_T T0, see
-:mod:`qconvex.closed_loop_problem`).
+:mod:`qconvex.closed_loop.problem`).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29) and structure (2).
 """
 
 from __future__ import annotations
@@ -50,7 +55,7 @@ class StackedProblem:
     (29) is the case W_A = W_C, W_B = W_TD, c = 0 (:class:`InnerLoopProblem`).  The
     closed-loop problem (20) has W_A = W_SD / (1 + L), W_B = W_T / (1 + L) and the
     constant row part c = W_T T0, since W_T (L + Q) / (1 + L) = W_T T0 + W_T S0 Q
-    (:class:`qconvex.closed_loop_problem.ClosedLoopRows`).  Every evaluator and
+    (:class:`qconvex.closed_loop.rows.ClosedLoopRows`).  Every evaluator and
     gridded method of the library reads a problem through this interface only.
 
     Subclasses provide the validated weights ``performance`` (W_A), ``robustness``

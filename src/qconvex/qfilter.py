@@ -8,8 +8,15 @@ nonzero, so the relative degree is exactly k.
 
 The sensitivity 1 - Q is computed as (N - M) / N from the coefficients; its first
 q + 1 coefficients are then exact zeros, and 1 - Q = s^(q+1) R(s) / N(s) is formed
-with R from the remaining ones.  It is never computed as 1 - M/N from values of Q
-(catastrophic cancellation at low frequency, DESIGN.md section 3).
+with R from the remaining ones.  It is never computed as 1 - M/N from values of Q:
+below the bandwidth Q(jw) = 1 - O(w^(q+1)), so 1 - Q(jw) from values loses all its
+digits (at w = 1e-6 of the bandwidth with q = 1 nothing but rounding is left), while
+the coefficients of N - M carry it exactly (``docs/mathematics.md``, "Numerics").
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", equations (2) and (7).
 """
 
 from __future__ import annotations
@@ -307,6 +314,10 @@ def make_q_filter(
     InvalidStructureError
         If the lengths do not match the structure or b_m = 0 (relative degree would
         exceed k).
+
+    See Also
+    --------
+    qconvex.classical_filter : the classical filters, assembled with it.
 
     Examples
     --------

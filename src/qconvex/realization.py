@@ -5,7 +5,8 @@ realisation decides the accuracy.  Two rules are followed here:
 
 * everything is realised in a frequency-scaled variable s' = s / w0, chosen so that
   the Q-filter's poles sit near |s'| = 1 (raw monomials over 1e-4..1e7 rad/s span
-  dozens of decades, DESIGN.md section 3);
+  dozens of decades: s^6 alone spans 60, so a companion matrix in s is numerically
+  meaningless; ``docs/mathematics.md``, "Numerics");
 * weights, which are known by their poles and zeros, are realised as a cascade of
   first- and second-order sections, and only the Q-filter parts, whose coefficients
   *are* the data, use a (balanced) companion form.

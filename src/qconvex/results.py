@@ -12,6 +12,11 @@ of a design (format ``"qconvex.design"``) is written and read here
 subclass of :class:`RouteDetails` is known to the reader by that name
 (:func:`detail_types`), and a class that renames a field keeps reading the old name
 (``RouteDetails.renamed_fields``).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations

@@ -11,8 +11,8 @@ error (a step needs q = 0, a ramp q = 1).
 
 References
 ----------
-R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing Closed
-Robust Stability", equations (2) and (7) (``shared/seeds/000_48af9a1c3d18e8cc.txt``).
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", equations (2) and (7).
 """
 
 from __future__ import annotations

@@ -15,6 +15,11 @@ or ``FrequencyResponseData``).  This module provides
 The internal forms evaluate W(jw) (jw)^p from poles and zeros with integrators
 cancelled symbolically, which is what the exact evaluation of W_C (1 - Q) needs
 when 1 - Q has a zero of order q + 1 at s = 0.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", the weights of (8) and (29).
 """
 
 from __future__ import annotations
@@ -290,6 +295,10 @@ def frequency_data_weight(frequencies: ArrayLike, values: ArrayLike) -> control.
         If the frequencies are not usable (see :func:`validate_frequencies`), the
         values are not finite, or the two lengths differ.
 
+    See Also
+    --------
+    makeweight, integral_weight : rational weights.
+
     Examples
     --------
     >>> import numpy as np
@@ -348,6 +357,11 @@ def makeweight(
     InvalidWeightError
         If the gains are negative or not finite, or ``crossover_gain`` does not lie
         strictly between the DC and high-frequency gains.
+
+    See Also
+    --------
+    integral_weight : the weight of (8) with q + 1 integral factors.
+    frequency_data_weight : a weight from measured magnitudes.
 
     Notes
     -----
@@ -416,6 +430,10 @@ def integral_weight(
     ------
     InvalidWeightError
         If q < 0 or the frequencies are not finite and admissible.
+
+    See Also
+    --------
+    makeweight : a first- or higher-order shaping weight.
 
     Examples
     --------

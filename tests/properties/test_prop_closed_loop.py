@@ -1,6 +1,6 @@
 """Property tests of the closed-loop problem (20) on random loops (see ``checks.py``).
 
-The direct SOCP of (20) (:mod:`qconvex.routes.closed_loop_socp`): bounded run time,
+The direct SOCP of (20) (:mod:`qconvex.closed_loop.design`): bounded run time,
 exact structure, and a verified gamma of (20) that a fresh evaluation and a dense grid
 of both rows of (20) confirm.
 """

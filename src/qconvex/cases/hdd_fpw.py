@@ -3,8 +3,8 @@
 Source: G. F. Franklin, J. D. Powell, M. Workman, *Digital Control of Dynamic
 Systems*, 3rd ed., chapter 14, as used in the MathWorks Control System Toolbox
 example "Digital Servo Control of a Hard-Disk Drive"
-(https://mathworks.com/help/control/ug/digital-servo-control-of-a-hard-disk-drive.html;
-DESIGN.md section 4).  Input: voice-coil current; output: position error signal
+(https://mathworks.com/help/control/ug/digital-servo-control-of-a-hard-disk-drive.html).
+Input: voice-coil current; output: position error signal
 in % of track width:
 
     G(s) = Gr(s) Gf(s),  Gr(s) = e^(-1e-5 s) 1e6 / (s (s + 12.5)),
@@ -104,8 +104,7 @@ def hdd_fpw() -> BenchmarkCase:
         name="hdd_fpw",
         title="Hard-disk drive, Franklin-Powell-Workman model (MathWorks example)",
         source=("Franklin, Powell & Workman, Digital Control of Dynamic Systems, ch. 14; "
-                "MathWorks example 'Digital Servo Control of a Hard-Disk Drive' "
-                "(DESIGN.md section 4)"),
+                "MathWorks example 'Digital Servo Control of a Hard-Disk Drive'"),
         nominal_plant=nominal,
         true_plant=plants[0],
         perturbed_plants=plants,

@@ -5,7 +5,7 @@ T. Hara; MSS/HDD benchmark working group), repository ``macs-lab/NSS-HDD-Benchma
 (commit 11e873a0c04d44810dcb32b700b64593a9fa8f24): parameter files
 ``hdd_plantparam_v1.m`` and ``hdd_plantparam_v2.m``, model construction
 ``SetPlantModel.m`` and ``make_plant.m``, loop-gain perturbation as applied in
-``example1/evperf.m``; summarised in DESIGN.md section 4.
+``example1/evperf.m``.
 
 Model (track-following mode, ``options.seekmode = 0``), input current [A], output
 position [track]:
@@ -61,8 +61,9 @@ resonance frequencies, and on continuous frequency where the check is a norm):
   follows E(w) -> inf at DC (|L| -> inf); without it the floor k ~ 0.45 makes the
   classical q = 2 filters (|Q| peaks near 2.5) infeasible.  Min over w of E |W_TD|:
   1.12 for both, so (23) holds strictly.
-* Sampling (Ts = 37.9 us, Nyquist 83 krad/s) is not modelled (issue 5); as a
-  first-order stand-in for the zero-order hold, W_T still covers the set with the
+* Sampling (Ts = 37.9 us, Nyquist 83 krad/s) is not modelled here (the sampled
+  design of :mod:`qconvex.sampled` takes it into account); as a first-order
+  stand-in for the zero-order hold, W_T still covers the set with the
   delay Td + Ts/2 (margins 1.18 for v1, 1.22 for v2; checked in the tests).
 * W_SD = (w_s/s)^(q+1) with w_s = wc = 1600 rad/s (gamma > 1 means the DOB
   rejects disturbances beyond the outer-loop bandwidth), W_C = 1.5 W_SD
@@ -84,7 +85,7 @@ from .shapes import band_rise, high_pass, pi_lead, resonance_bump
 __all__ = ["NssParameters", "NSS_V1", "NSS_V2", "nss_plant_set", "hdd_nss_v1", "hdd_nss_v2"]
 
 SOURCE = ("macs-lab/NSS-HDD-Benchmark (commit 11e873a), hdd_plantparam_v{version}.m, "
-          "SetPlantModel.m, make_plant.m, example1/evperf.m (DESIGN.md section 4)")
+          "SetPlantModel.m, make_plant.m, example1/evperf.m")
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Quanser SRV02 rotary flexible link, servo-angle loop with a DOB.
 
-Link data (DESIGN.md section 4, Quanser SRV02 rotary flexible link courseware):
+Link data (Quanser SRV02 rotary flexible link courseware):
 length L = 0.381 m, mass m = 65 g, inertia about the pivot Jl = m L^2 / 3 =
 3.145e-3 kg m^2, first (clamped) mode 3 Hz, so the stiffness is
 Ks = (6 pi)^2 Jl = 1.118 N m/rad.
@@ -130,7 +130,7 @@ class Srv02Parameters:
 
 @dataclass(frozen=True)
 class LinkParameters:
-    """The flexible link (DESIGN.md section 4) and its assumed damping ratio.
+    """The flexible link (Quanser courseware, see the module notes) and its assumed damping ratio.
 
     Attributes
     ----------
@@ -199,7 +199,7 @@ def rotary_flexible_link() -> BenchmarkCase:
     return BenchmarkCase(
         name="rotary_flexible_link",
         title="Quanser SRV02 rotary flexible link, servo-angle loop",
-        source=("Quanser SRV02 rotary flexible link courseware (DESIGN.md section 4); "
+        source=("Quanser SRV02 rotary flexible link courseware; "
                 "SRV02 parameters from Quanser config_srv02.m (2010)"),
         nominal_plant=nominal,
         true_plant=plants[0],

@@ -1,7 +1,7 @@
 """Two-inertia robot joint (ZFA01 axis 2L), motor-side position loop with a DOB.
 
-Plant data: repository ``Sidewarehouse/ARCS6``, file ``robot/ZFA01/addon/ZFA01.hh``
-(DESIGN.md section 4): motor inertia Jm = 2.07e-4 kg m^2, motor damping
+Plant data: repository ``Sidewarehouse/ARCS6``, file ``robot/ZFA01/addon/ZFA01.hh``:
+motor inertia Jm = 2.07e-4 kg m^2, motor damping
 Dm = 8.1e-3 N m s/rad, load inertia Jl = 1.20 kg m^2, load damping Dl = 12.0, shaft
 stiffness Ks = 1.12e4 N m/rad and damping Ds = 18.5 (load side), gear ratio 100,
 torque constant Kt = 0.372 N m/A.
@@ -94,7 +94,7 @@ def two_inertia_joint() -> BenchmarkCase:
     return BenchmarkCase(
         name="two_inertia_joint",
         title="ZFA01 two-inertia robot joint, motor-side position loop",
-        source="Sidewarehouse/ARCS6 robot/ZFA01/addon/ZFA01.hh (DESIGN.md section 4)",
+        source="Sidewarehouse/ARCS6 robot/ZFA01/addon/ZFA01.hh",
         nominal_plant=nominal,
         true_plant=elastic_joint_plant(),
         perturbed_plants=plants,

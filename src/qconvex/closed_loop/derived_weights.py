@@ -14,9 +14,9 @@ Two kinds of derived weights (:func:`derive_weights`):
 * ``kind="rational"``: stable, minimum-phase rational weights of a chosen order,
   fitted from above to (1 + margin) / E and (1 + margin) |W_SD / (1 + L)| and
   *certified* on continuous frequency against the true E(w) and |W_SD S0| by
-  :mod:`qconvex.weight_fitting` (a fit that violated the inequality between grid
+  :mod:`qconvex.closed_loop.weight_fitting` (a fit that violated the inequality between grid
   points is refined or raised, never returned).  The H-infinity route needs them.
-  For a frequency-data problem the fit (:func:`qconvex.weight_fitting.fit_upper_bound`)
+  For a frequency-data problem the fit (:func:`qconvex.closed_loop.weight_fitting.fit_upper_bound`)
   holds at the data frequencies only, and the record says so.
 * ``kind="data"``: the bounds themselves on a grid, as zero-phase frequency-data
   weights, |W_TD| = (1 + margin) / E and |W_C| = (1 + margin) |W_SD S0|; the gridded
@@ -41,8 +41,13 @@ its gamma of (29) (``benchmarks/closed_loop_table.py``); the tests check both th
 separate claim and this measurement.
 
 E is evaluated as (1 - |W_T T0|) / |W_T S0| from the exact factors of the closed-loop
-rows (:class:`qconvex.closed_loop_problem.ClosedLoopRows`), so the integrators of L
+rows (:class:`qconvex.closed_loop.rows.ClosedLoopRows`), so the integrators of L
 and W_SD cancel analytically and nothing is lost where |L| is large.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 2.3, equations (21)-(29).
 """
 
 from __future__ import annotations
@@ -215,11 +220,16 @@ def derive_weights(
     ------
     InfeasibleError
         If ||W_T T0||_inf >= 1 (no W_TD satisfies (23)), or a fit cannot be certified
-        (the message of :mod:`qconvex.weight_fitting` says why).
+        (the message of :mod:`qconvex.closed_loop.weight_fitting` says why).
     ValueError
         For an unknown kind or inconsistent options.
     TimeLimitError
         If a fit ran out of time.
+
+    See Also
+    --------
+    qconvex.robustness_weight_from_bound, qconvex.performance_weight_from_sensitivity : the rational fits.
+    qconvex.bound_data : the data weights.
 
     Notes
     -----

@@ -213,7 +213,7 @@ def design_closed_loop(
     weights : DerivedWeights or mapping, optional
         For the sufficient route: derived weights already computed
         (:meth:`ClosedLoopProblem.derive_weights`), or the keyword arguments of
-        :func:`qconvex.derived_weights.derive_weights` (``kind``, ``margin``, orders).
+        :func:`qconvex.closed_loop.derive_weights` (``kind``, ``margin``, orders).
         Default: certified rational fits for a rational problem, bound data for a
         frequency-data problem.
     **options
@@ -237,6 +237,11 @@ def design_closed_loop(
     InvalidStructureError, InfeasibleError, SolverError, TimeLimitError
         As :func:`qconvex.design`; InfeasibleError also when the direct route's filter
         fails the verification of (20).
+
+    See Also
+    --------
+    qconvex.design : the entry point that lands here.
+    qconvex.closed_loop.derive_weights : the weights of the sufficient route.
 
     Notes
     -----

@@ -161,6 +161,11 @@ def evaluate_closed_loop(
         If Q is not a SISO continuous proper filter, its relative degree is below
         that of Pn (no DOB), or W_T T is improper.
 
+    See Also
+    --------
+    qconvex.evaluate : the same through the registry, and the evaluator of (29) it uses on the rows.
+    nominal_loop_poles : the exact factorisation behind the stability verdict.
+
     Notes
     -----
     Internal stability of the loop with DOB is checked first: (20) says nothing about

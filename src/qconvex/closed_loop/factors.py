@@ -167,7 +167,7 @@ def factors(system: object, role: str,
     --------
     >>> import control
     >>> plant = factors(control.tf([1.0], [1.0, 3.0, 2.0]), "plant")
-    >>> sorted(p.real for p in plant.poles), plant.relative_degree
+    >>> sorted(float(p.real) for p in plant.poles), plant.relative_degree
     ([-2.0, -1.0], 2)
     """
     if not isinstance(system, (control.TransferFunction, control.StateSpace)):

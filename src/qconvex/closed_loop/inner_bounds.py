@@ -64,6 +64,11 @@ def inner_loop_bound(
     InvalidStructureError, InvalidWeightError
         For inadmissible systems or weight.
 
+    See Also
+    --------
+    check_robustness_weight : (23) for a given W_TD on a grid.
+    qconvex.robustness_weight_from_bound : a W_TD meeting (23) on continuous frequency.
+
     Notes
     -----
     Evaluated as E = (1 + 2 Re L + |L|^2 (1 - |W_T|^2)) / (|W_T| (|1 + L| + |W_T| |L|)),
@@ -201,6 +206,10 @@ def check_robustness_weight(
     InvalidGridError, InvalidStructureError, InvalidWeightError
         As :func:`inner_loop_bound`, or for an inadmissible W_TD.
 
+    See Also
+    --------
+    qconvex.certify_robustness_weight : the same condition proven between grid points.
+
     Notes
     -----
     (23) with (22): if |W_TD^-1| < E then every Q with ||W_TD Q||_inf < 1 (25)
@@ -258,6 +267,10 @@ def check_performance_weight(
     ------
     InvalidGridError, InvalidStructureError, InvalidWeightError
         For an invalid grid, systems or weights.
+
+    See Also
+    --------
+    qconvex.certify_performance_weight : the same condition proven between grid points.
 
     Notes
     -----

@@ -12,7 +12,7 @@ References
 .. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
    Closed Robust Stability", Section 2.1 (Fig. 1 and Fig. 2).
 .. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
-   Hall, 1996, chapter 5 (internal stability of feedback interconnections).
+   Hall, 1996 (internal stability of feedback interconnections).
 """
 
 from __future__ import annotations

@@ -329,6 +329,11 @@ def loop_stability(
     InvalidStructureError
         As :class:`DobLoop`.
 
+    See Also
+    --------
+    robust_stability_norm : the small-gain test (16) on the stable loop.
+    qconvex.closed_loop.check_plant_family : stability against each real plant.
+
     Notes
     -----
     Internal stability of the state-space interconnection is the paper's

@@ -8,7 +8,7 @@ parameter perturbations and a transport delay).  For each plant P_i:
 * **internal stability** of the loop with DOB around P_i, by the Nyquist criterion
   with the exact delay: with P_i = Pn (1 + Delta_i) and Delta_i stable (P_i has no
   unstable pole that Pn does not share), the loop is the nominal loop (internally
-  stable, :func:`qconvex.closed_loop_problem.nominal_loop_poles`) closed by Delta_i
+  stable, :func:`qconvex.closed_loop.nominal_loop_poles`) closed by Delta_i
   around T (Fig. 2), so its unstable poles are the clockwise encirclements of the
   origin by 1 + T(jw) Delta_i(jw) (:func:`nyquist_unstable_poles`).  As a cross-check
   (and the verdict when the criterion does not apply), the eigenvalues of the
@@ -22,7 +22,7 @@ parameter perturbations and a transport delay).  For each plant P_i:
   Below 1 means the small-gain condition (14) holds for this perturbation on the
   grid; it is sufficient for, not equivalent to, internal stability;
 * **coverage (15)**: max_w |Delta_i(jw)| / |W_T(jw)| on the grid (<= 1: W_T covers P_i);
-* the **time-domain responses** of (17) (:mod:`qconvex.simulation`, exact for the
+* the **time-domain responses** of (17) (:mod:`qconvex.closed_loop.simulation`, exact for the
   piecewise-constant inputs): a step input disturbance d (peak and RMS of the output
   error e = -y) and band-limited white sensor noise (peak and RMS of e), with a fixed
   seed so that every plant and every filter sees the same noise.
@@ -38,6 +38,13 @@ tenth of the outer loop's crossover frequency w_c, |L(j w_c)| = 1),
 the first being the attenuation of an input disturbance relative to the open plant
 (y = Pn S d, (17)), the second what the DOB adds to the loop without it.  Both are
 computed from (N - M) / N and the factors of L, accurate however small |S| is.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 2.2, equations (11)-(16).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, the Nyquist criterion and robust stability.
 """
 
 from __future__ import annotations
@@ -185,7 +192,7 @@ class PlantFamilyReport:
         Seed of the noise.
     state_space_consistent : bool
         The state-space loop around Pn has the stability verdict of the exact
-        factorisation of the nominal loop (:func:`qconvex.closed_loop_problem.nominal_loop_poles`).
+        factorisation of the nominal loop (:func:`qconvex.closed_loop.nominal_loop_poles`).
         False warns that the interconnection is too badly conditioned for this Q (poles
         spanning many decades): the per-plant stability verdicts and simulations are
         then not reliable.
@@ -349,6 +356,11 @@ def check_plant_family(
         For a frequency-data problem, an unusable plant, or Q incompatible with Pn.
     ValueError
         For mismatched labels, a negative delay, or a bad Pade order or noise setting.
+
+    See Also
+    --------
+    low_frequency_attenuation : the disturbance rejection the filter gives at low frequency.
+    qconvex.sampled.check_plant_family : the same for a sampled Q(z).
 
     Examples
     --------

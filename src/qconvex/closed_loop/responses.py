@@ -111,6 +111,12 @@ def loop_sensitivity(nominal_plant: object, controller: object, q_filter: object
     InvalidStructureError
         As :class:`DobLoop`.
 
+    See Also
+    --------
+    loop_complementary_sensitivity : T of (13), with S + T = 1.
+    loop_frequency_response : L, S, T, T0 at given frequencies.
+    loop_peaks : their H-infinity norms.
+
     Notes
     -----
     (18): S = S_DOB / (1 + L), S_DOB = 1 - Q; by (17) it is the transfer function
@@ -153,6 +159,11 @@ def loop_complementary_sensitivity(
     ------
     InvalidStructureError
         As :class:`DobLoop`.
+
+    See Also
+    --------
+    loop_sensitivity : S of (18).
+    qconvex.robust_stability_norm : ||W_T T||_inf of (16).
 
     Notes
     -----
@@ -238,6 +249,10 @@ def loop_frequency_response(
         If ``omega`` is not a valid grid.
     InvalidStructureError
         As :class:`DobLoop`.
+
+    See Also
+    --------
+    loop_sensitivity, loop_complementary_sensitivity : the same as state-space models.
 
     Notes
     -----
@@ -328,6 +343,10 @@ def loop_peaks(nominal_plant: object, controller: object, q_filter: object | Non
     ------
     InvalidStructureError
         As :class:`DobLoop`.
+
+    See Also
+    --------
+    loop_frequency_response : the values on a grid.
 
     Notes
     -----

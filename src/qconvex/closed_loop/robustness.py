@@ -15,7 +15,8 @@ References
 .. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
    Closed Robust Stability", Section 2.2, equations (11)-(16), and Section 2.3.
 .. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
-   Hall, 1996, chapter 9 (the small-gain theorem and multiplicative uncertainty).
+   Hall, 1996 (the small-gain theorem, robust stability under multiplicative
+   uncertainty).
 """
 
 from __future__ import annotations
@@ -192,6 +193,11 @@ def robust_stability_norm(
         decays, so that W_T T is improper.
     InvalidStructureError
         As :class:`DobLoop`.
+
+    See Also
+    --------
+    qconvex.loop_stability : internal stability alone.
+    qconvex.inner_loop_bound : E(w) of (23), positive iff ||W_T T0||_inf < 1.
 
     Notes
     -----

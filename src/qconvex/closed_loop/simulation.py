@@ -23,6 +23,11 @@ Two experiments of the paper's Section 2.2, eq. (17), are provided:
 Both return a :class:`SimulationResult` with the signals and the peak and RMS of
 the output error e = r - y (r = 0 here, so e = -y: the deviation of the true plant
 output caused by the disturbance or the noise).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 2.2, equation (17).
 """
 
 from __future__ import annotations
@@ -271,6 +276,10 @@ def simulate(
         If the time grid is not uniform from 0, or an input has the wrong length
         or non-finite values.
 
+    See Also
+    --------
+    simulate_step_disturbance, simulate_sensor_noise : the paper's two experiments.
+
     Notes
     -----
     x_{k+1} = Phi x_k + Gamma w_k with Phi = e^{A h}, Gamma = int_0^h e^{A s} ds B
@@ -357,6 +366,11 @@ def simulate_step_disturbance(
     ValueError
         For a non-positive duration, a zero or non-finite amplitude, or points < 2.
 
+    See Also
+    --------
+    simulate_sensor_noise : the noise experiment of (17).
+    simulate : any inputs.
+
     Notes
     -----
     With q >= 0 (Q(0) = 1) the DOB makes S(0) Pn(0) = 0 for plants of type <= 1 and a
@@ -427,6 +441,11 @@ def simulate_sensor_noise(
     ValueError
         For non-positive rms, sample_time or duration, duration < sample_time, a
         bad ``steps_per_sample`` or seed.
+
+    See Also
+    --------
+    simulate_step_disturbance : the disturbance experiment of (17).
+    band_limited_noise : the noise samples.
 
     Examples
     --------

@@ -11,4 +11,14 @@
 * :mod:`.pole_parameters`: the pole search's variables (quadratic factors, log-coefficients);
 * :mod:`.pole_gradient`: rows linearised in the poles, dual gradient of gamma*;
 * :mod:`.pole_search`: the trust-region pole search (the default).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
+.. [2] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2 (second-order cone programs).
+.. [3] P. Gahinet and P. Apkarian, "A linear matrix inequality approach to
+   H-infinity control", International Journal of Robust and Nonlinear Control 4
+   (1994) 421-448.
 """

@@ -8,7 +8,8 @@ A filter that meets (29) on a grid can violate it between grid points.  The fixe
 1. the **active grid**, on which the cone programs are solved: it starts as a
    coarse subset (``initial_points`` log-spaced points of the base grid, plus the
    weights' corners and the pole magnitudes) because only a handful of frequencies
-   are active at the optimum (DESIGN.md section 3);
+   are active at the optimum (a gridded min-max problem in p variables is decided
+   by at most p + 1 of its constraints, and measured: a few dozen of 1000);
 2. the **base grid** (``grid_points`` log-spaced points, 1000 by default, or the
    user's grid): after each gamma search the best filter is checked on it with
    numpy, and the local minima of the admissible-gamma ratio that fall below the
@@ -28,6 +29,11 @@ A filter that meets (29) on a grid can violate it between grid points.  The fixe
 The loop ends when the verified gamma is within the tolerance of the gridded one.
 For frequency-data weights the problem exists only at the data frequencies: the
 base grid is the data grid, step 3 is skipped and the result is marked uncertified.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations

@@ -40,6 +40,11 @@ and, in the pole update, (W_B M' + c N') / N'_k = v + c rho: c enters the consta
 part and, multiplied by dN' / N'_k, the denominator columns.  Both rows stay affine,
 so (20) on a grid is a second-order cone program like (29), without the triangle
 inequality (22).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29) and structure (2), (7).
 """
 
 from __future__ import annotations

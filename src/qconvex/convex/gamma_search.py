@@ -33,6 +33,11 @@ unusable solves (stalled); whatever happens it returns the bracket, the best fil
 and every solve's status.  An inaccurate or failed solve is "unknown", never
 "infeasible".  A solve that claims t <= 1 but whose filter does not achieve the
 gamma (``achieved`` disagrees, e.g. an unstable pole update) is also unusable.
+
+References
+----------
+.. [1] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, chapter 5 (the dual bound on t*(gamma)).
 """
 
 from __future__ import annotations

@@ -2,8 +2,9 @@
 
 The full-order H-infinity Q of (29) (paper Section 1, :mod:`qconvex.hinf`) reaches
 the physical limit for its relative degree; its poles are therefore a natural start
-for the fixed-pole convex routes (DESIGN.md section 3, issue 4's pole source).  Two
-things stand in the way, and the rules below handle them.
+for the fixed-pole convex routes (with the optimal poles the SOCP's numerator can
+only match or beat the H-infinity numerator at order n).  Two things stand in the
+way, and the rules below handle them.
 
 Artefact poles
 --------------
@@ -15,7 +16,7 @@ Some poles of the synthesised Q belong to the synthesis, not to the problem:
   1.6e5-2.4e5 rad/s for q = 0, 1, 2, against 7500 rad/s for the highest corner of
   the weights, while the next pole sits at 2100 rad/s);
 * a control-effort row eps |u| puts poles near the frequency where it takes over
-  (DESIGN.md section 3: around 1e6 rad/s).
+  (measured: around 1e6 rad/s).
 
 Kept as fixed poles they make the robustness bound ||W_TD Q|| < 1 infeasible at any
 order below the full one (measured: every order, q = 0, 1, 2, when n < full order),
@@ -39,6 +40,17 @@ SOCP at these poles reaches 0.999-1.000 of the verified H-infinity limit, above 
 family start with pole updates; for n < r the truncated poles make the robustness
 bound infeasible (Hankel-norm closeness of Q says nothing about |W_TD Q| where
 |W_TD| is large), so there the default search keeps the families.
+
+This module is an algorithm: it does not import the routes.  The synthesis it starts
+from is handed in (``synthesise``, :class:`qconvex.routes.hinf.HinfRoute` in
+:mod:`qconvex.routes.pole_choice`).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1 (the full-order H-infinity Q-filter).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996 (balanced truncation; SLICOT AB09AD).
 """
 
 from __future__ import annotations

@@ -34,6 +34,16 @@ program's shape never changes during a design and the PSD bookkeeping is what
 cvxpy is good at.  cvxpy does not return Clarabel's dual objective, so an optimal
 solve's t is taken as a lower bound only after deflating it by the duality-gap
 tolerance.
+
+References
+----------
+.. [1] P. Gahinet and P. Apkarian, "A linear matrix inequality approach to
+   H-infinity control", International Journal of Robust and Nonlinear Control 4
+   (1994) 421-448.
+.. [2] S. Boyd, L. El Ghaoui, E. Feron and V. Balakrishnan, *Linear Matrix
+   Inequalities in System and Control Theory*, SIAM, 1994 (the bounded-real lemma).
+.. [3] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations

@@ -3,8 +3,9 @@
 With the denominator N fixed (or linearised about N_k), the decision variables of the
 convex routes are the free numerator coefficients b_{q+1}, ..., b_m (and, in a pole
 update, the denominator coefficients a_1, ..., a_n).  Raw monomial coefficients on a
-grid from 1e-4 to 1e7 rad/s are hopeless (s^6 spans 60 decades, DESIGN.md section 3),
-so two changes of variable are made, both exact and invertible:
+grid from 1e-4 to 1e7 rad/s are hopeless (s^6 alone spans 60 decades, so the columns
+of the affine map differ by more than double precision can hold), so two changes of
+variable are made, both exact and invertible:
 
 1. **frequency scaling** s' = s / w0 with w0 = (a_0 / a_n)^(1/n), the geometric mean
    of the pole magnitudes: the scaled coefficients are a'_i = a_i w0^i and

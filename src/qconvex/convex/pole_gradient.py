@@ -35,6 +35,11 @@ and since gamma* solves t*(gamma*, theta) = 1,
 
 This is exact where the optimum is differentiable (a unique active set); at a kink it
 is one element of the generalised gradient.  It costs one cone solve at gamma.
+
+References
+----------
+.. [1] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, chapter 5 (duality and sensitivity of the optimal value).
 """
 
 from __future__ import annotations

@@ -45,6 +45,11 @@ The result is never worse than the start.
 
 Every quantity is a deterministic function of the inputs (no randomness, no
 wall-clock decision unless the deadline is hit).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations

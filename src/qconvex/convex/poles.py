@@ -1,8 +1,8 @@
 """Where the fixed poles of the convex routes come from: given, family + bandwidth search, update.
 
 With N fixed, (29) is convex in the numerator, but the result depends mostly on N
-(DESIGN.md section 3: best binomial poles reach 0.84-0.95 of the H-infinity limit,
-reduced H-infinity poles 0.988-0.998).  This module provides
+(measured on the built-in cases: the best binomial poles reach 0.84-0.95 of the
+H-infinity limit, the reduced H-infinity poles 0.988-0.998).  This module provides
 
 * :func:`denominator_from_poles` and :func:`denominator_from_coefficients`: checked
   user input (stable, conjugate-closed, a_0 normalised to 1);
@@ -38,6 +38,13 @@ roots anyway, and a step whose filter fails that check is discarded by the searc
 update runs the gamma search of :mod:`.gamma_search` on this program, then the new
 poles are re-solved and certified by :func:`.certificate.design_fixed_poles`; the
 update stops when the verified gamma no longer grows by ``update_tolerance``.
+
+References
+----------
+.. [1] A. Karimi and G. Galdos, "Fixed-order H-infinity controller design for
+   nonparametric models by convex optimization", Automatica 46 (2010) 1388-1394, the convex-concave pole update.
+.. [2] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2.
 """
 
 from __future__ import annotations

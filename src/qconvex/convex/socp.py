@@ -11,7 +11,8 @@ For fixed gamma and rows u(y), v(y), rho(y) of :mod:`.frequency_data` the progra
 with two cones |gamma u_j| <= t - 1 + Re rho_j and |v_j| <= t - 1 + Re rho_j
 ("separate").  For fixed poles rho = 1 and the right side is t.  The program is
 always feasible (t large), so gamma is accepted iff t*(gamma) <= 1 and no
-infeasibility certificate is ever needed (DESIGN.md section 3).  An optional trust
+infeasibility certificate is ever needed (the solver never has to prove that a
+cone program is empty, the case interior-point solvers handle worst).  An optional trust
 region |rho_j - 1| <= r (one 3-cone per frequency, and the same bound on the limit
 at infinite frequency) is used by the convex-concave pole update, and optional
 linear bounds B y <= c (``bounds``) or a ball ||S y|| <= r (``ball``) by the
@@ -27,9 +28,17 @@ inaccurate or failed, never as infeasible.
 Why Clarabel directly and not cvxpy: the program has p + 1 variables and a few
 dozen cones, and its grid grows during the certificate loop (which would force a
 cvxpy recompilation each time); canonicalisation through cvxpy costs more than the
-solve itself at this size (DESIGN.md measured 0.4-0.9 s per rebuilt step against
-~95 ms for a direct Clarabel call on 1000 points).  The matrices are assembled here
-with numpy in a few microseconds per cone.
+solve itself at this size (measured: 0.4-0.9 s per rebuilt step against ~95 ms for
+a direct Clarabel call on 1000 points; ``benchmarks/socp_speed.py``).  The matrices
+are assembled here with numpy in a few microseconds per cone.
+
+References
+----------
+.. [1] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2 (second-order cone programs) and chapter 5 (the dual
+   bound).
+.. [2] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations

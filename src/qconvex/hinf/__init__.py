@@ -10,4 +10,14 @@
 The route itself is :class:`qconvex.routes.hinf.HinfRoute` (``method="hinf"``), and
 the full-order optimum :func:`qconvex.hinf_limit` (:mod:`qconvex.physical_limit`)
 runs it through :func:`qconvex.design`; this package imports neither.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1.
+.. [2] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing
+   controllers that satisfy an H-infinity-norm bound and relations to risk
+   sensitivity", Systems & Control Letters 11 (1988) 167-172.
+.. [3] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996.
 """

@@ -41,6 +41,13 @@ Numerical choices (measured in ``benchmarks/hinf_table.py`` and the tests):
   When W_TD P~ is strictly proper a control-effort row eps u is added: it is the
   weight eps |P~^-1| on |Q| (since u = Y w = (Q / P~) w), negligible below its
   corner frequency w_eps where eps |P~^-1(j w_eps)| reaches |W_TD|.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1, equation (6).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, the Youla parametrisation and the generalised plant.
 """
 
 from __future__ import annotations

@@ -26,6 +26,11 @@ integrators of W_C its gamma is 0.
 Roots are computed as generalised eigenvalues of the descriptor realisation (poles:
 (A, E); zeros of 1 - Q: (A + B C, E); zeros of Q: the Rosenbrock pencil), never
 from polynomial coefficients.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1, equations (7)-(10).
 """
 
 from __future__ import annotations

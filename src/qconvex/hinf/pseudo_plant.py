@@ -8,7 +8,8 @@ stabilising K~ is K~ = Y (1 - P~ Y)^-1 with Y stable (Youla), so
     Q = P~ Y,    Y in RH-infinity,
 
 and with a minimum-phase P~ without finite zeros the Q reached are exactly the
-stable Q whose relative degree is at least rel(P~) (DESIGN.md section 1).
+stable Q whose relative degree is at least rel(P~): Q = P~ Y is stable and rolls off
+at least like P~, and conversely Y = Q / P~ is stable and proper for such a Q.
 
 Relative degree actually reached
 --------------------------------
@@ -24,6 +25,13 @@ non-central controller with a nonzero feedthrough is used
 
 Default: P~(s) = 1 / (s / p + 1)^(k - 1), with p the problem's frequency scale (the
 geometric mean of the weights' characteristic frequencies); for k = 1 it is P~ = 1.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1, equations (3)-(5).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, the Youla parametrisation of the stabilising controllers of a stable plant.
 """
 
 from __future__ import annotations

@@ -1,6 +1,8 @@
 """Reduction of the full-order H-infinity Q to the requested order n, k and q exact.
 
-The synthesised Q has order order(P~) + order(Y) (DESIGN.md section 2), not n.  The
+The synthesised Q = P~ Y has order order(P~) + order(Y), where Y, the Youla parameter
+of the central controller, has the order of the generalised plant (the weights and
+P~), not n.  The
 reduction keeps the structure Omega(n, k, q) exact by construction: it chooses a
 denominator N_r of degree n, copies a_0..a_q into b_0..b_q (7) and fits the free
 coefficients b_{q+1}..b_{n-k}.
@@ -45,6 +47,13 @@ Candidates are ranked by the gamma of (29) on the fit grid
 (:func:`qconvex.gridded_gamma`, cheap); alpha is refined around the best one by a
 bounded Brent search on the verified gamma (:func:`qconvex.evaluate`), the best few
 scan points are evaluated too, and the best verified filter is returned.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", structure (2) and (7).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, balanced truncation.
 """
 
 from __future__ import annotations

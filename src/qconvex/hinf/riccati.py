@@ -63,6 +63,16 @@ every kernel alike.
 
 The central controller has F_w = -R21/R22 = -(D12'D12)^-1 D12'D11, which is 0 when
 D12'D11 = 0: then Y is strictly proper and Q = P~ Y has relative degree rel(P~) + 1.
+
+References
+----------
+.. [1] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing
+   controllers that satisfy an H-infinity-norm bound and relations to risk
+   sensitivity", Systems & Control Letters 11 (1988) 167-172.
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, the full-information H-infinity problem and its Riccati equation.
+.. [3] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1, (6).
 """
 
 from __future__ import annotations

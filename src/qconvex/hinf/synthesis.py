@@ -26,6 +26,13 @@ Three steps, each bounded in steps and time:
 
 Nothing here trusts the solver's success flag alone: a gamma counts as reached only
 through a verified filter.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1, equations (3)-(10).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, H-infinity synthesis.
 """
 
 from __future__ import annotations

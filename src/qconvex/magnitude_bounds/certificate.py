@@ -313,6 +313,10 @@ def certify(
     ValueError
         For an invalid margin, limit or slack.
 
+    See Also
+    --------
+    qconvex.magnitude_bounds.norm_inequality, qconvex.magnitude_bounds.upper_bound_inequality : inequalities to certify.
+
     Notes
     -----
     See the module docstring: natural and mean-value enclosures of (*) on intervals
@@ -324,6 +328,7 @@ def certify(
     Examples
     --------
     >>> import control
+    >>> from qconvex.magnitude_bounds import FactoredMagnitude, norm_inequality
     >>> G = FactoredMagnitude.from_system(control.tf([100], [1, 2, 100]))   # peak 5.03
     >>> certify(norm_inequality(G.scaled(0.19))).proven    # 0.19 * 5.03 < 1
     True

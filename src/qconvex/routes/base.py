@@ -5,6 +5,11 @@ their defaults defined once, here or in the route), and :meth:`Route.solve` take
 the data (problem and structure) and returns a :class:`RouteOutcome`.  Verification
 is *not* a route's job: :func:`qconvex.design` evaluates every outcome with the
 independent evaluator, checks the structure and builds the :class:`Design`.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations

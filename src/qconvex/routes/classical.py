@@ -16,6 +16,14 @@ gamma(w_b) is a minimum over frequency of smooth functions, so it can have kinks
 (typically at its maximum, where the robustness bound starts to bind); Brent's
 method falls back to golden-section steps there.  Every objective value is a full
 :func:`qconvex.evaluate`, so the tuned gamma is verified by construction.
+
+References
+----------
+.. [1] K. Umeno and Y. Hori, "Robust speed control of DC servomotors using modern
+   two degrees-of-freedom controller design", IEEE Transactions on Industrial
+   Electronics 38 (1991) 363-368.
+.. [2] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", introduction (the classical filters as the baseline).
 """
 
 from __future__ import annotations

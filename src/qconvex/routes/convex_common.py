@@ -5,6 +5,11 @@
 take the same options (:class:`ConvexRouteOptions`: the pole choice, the grid, the
 gamma search, the solver's limits) and record their design the same way
 (:class:`SocpDetails`).
+
+References
+----------
+.. [1] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2.
 """
 
 from __future__ import annotations

@@ -36,6 +36,14 @@ stable Q of relative degree >= k on the original problem (the relaxed Riccati bo
 (:class:`HinfDetails`) holds the synthesis gamma, the Riccati bracket, lambda, eps,
 P~, the moved zeros of (10), the orders before and after reduction and every
 candidate tried.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1, equations (3)-(10).
+.. [2] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing
+   controllers that satisfy an H-infinity-norm bound and relations to risk
+   sensitivity", Systems & Control Letters 11 (1988) 167-172.
 """
 
 from __future__ import annotations

@@ -8,6 +8,14 @@ numerator is then found by the gamma search on the KYP SDP of
 :mod:`qconvex.convex.lmi`, with every candidate verified by the exact evaluator.
 With ``warm_start=True`` the certified SOCP filter at the same poles is the first
 lower bound, so the LMI only has to close the bracket.  Rational weights only.
+
+References
+----------
+.. [1] P. Gahinet and P. Apkarian, "A linear matrix inequality approach to
+   H-infinity control", International Journal of Robust and Nonlinear Control 4
+   (1994) 421-448.
+.. [2] S. Boyd, L. El Ghaoui, E. Feron and V. Balakrishnan, *Linear Matrix
+   Inequalities in System and Control Theory*, SIAM, 1994 (the bounded-real lemma).
 """
 
 from __future__ import annotations

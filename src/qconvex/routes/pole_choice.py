@@ -31,6 +31,13 @@ pole landscape has several local optima (``benchmarks/pole_landscape.py``).
 The H-infinity poles come from :func:`qconvex.convex.hinf_poles.hinf_poles`, which is
 handed the full-order synthesis of :class:`qconvex.routes.hinf.HinfRoute` (the
 algorithm layer does not import the routes).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1 (the full-order H-infinity Q) and problem (29).
+.. [2] A. Karimi and G. Galdos, "Fixed-order H-infinity controller design for
+   nonparametric models by convex optimization", Automatica 46 (2010) 1388-1394.
 """
 
 from __future__ import annotations

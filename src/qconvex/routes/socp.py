@@ -5,7 +5,7 @@
 1. the denominator N is fixed (given poles, a given polynomial, a named family at
    a bandwidth, or ``poles="hinf"``: the poles of the full-order H-infinity Q
    without its artefacts, reduced to order n, :mod:`qconvex.convex.hinf_poles`) or
-   chosen (see "Default pole search" below);
+   chosen (the default pole search of :mod:`qconvex.routes.pole_choice`);
 2. the free numerator coefficients b_{q+1}..b_m are found by the gamma search of
    :mod:`qconvex.convex.gamma_search` on the cone program of
    :mod:`qconvex.convex.socp` (one second-order cone per grid frequency for the
@@ -19,6 +19,13 @@
 
 The poles are chosen by :mod:`qconvex.routes.pole_choice` (shared with
 ``method="lmi"``), the options are :class:`~qconvex.routes.convex_common.ConvexRouteOptions`.
+
+References
+----------
+.. [1] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2.
+.. [2] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations

@@ -33,6 +33,13 @@ The one entry point is the problem: build a :class:`SampledProblem` (weights wit
 ``qconvex.design(problem, structure, method="socp")`` (or ``"binomial"``, ...); the
 result is a :class:`SampledDesign` with ``q_filter.dt == Ts`` and ``is_discrete``.
 ``qconvex.evaluate(problem, q)`` evaluates any Q(z) on it.
+
+References
+----------
+.. [1] R. H. Middleton and G. C. Goodwin, *Digital Control and Estimation: A
+   Unified Approach*, Prentice Hall, 1990 (the delta operator).
+.. [2] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", structure (2) and problem (29).
 """
 
 from .delta import DeltaFilter, as_delta_filter, make_delta_filter

@@ -35,6 +35,11 @@ A z-domain filter from elsewhere (for example a Tustin discretisation) is conver
 by :func:`as_delta_filter`; its a_i = b_i hold only to rounding, so coefficients that
 agree to ``structure_tolerance`` (relative to the size of their terms) are made
 equal, and the largest relative change is kept in :attr:`DeltaFilter.snapped_mismatch`.
+
+References
+----------
+.. [1] R. H. Middleton and G. C. Goodwin, *Digital Control and Estimation: A
+   Unified Approach*, Prentice Hall, 1990 (the delta operator).
 """
 
 from __future__ import annotations

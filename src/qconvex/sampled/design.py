@@ -30,6 +30,11 @@ two differences: ``poles`` and ``denominator`` are in delta (rad/s-like;
 z_p = 1 + Ts p), so the continuous choice carries over as Ts -> 0; and the SOCP
 route's continuous H-infinity start is off (``hinf_start=False``, ``poles="hinf"``
 refused): it synthesises a continuous Q whose certified bound does not bound Q(z).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations
@@ -131,6 +136,11 @@ def design_sampled(
         or a route returned a filter outside the structure.
     InfeasibleError
         If no filter of the structure meets ||W_TD Q||_inf < 1.
+
+    See Also
+    --------
+    qconvex.design : the entry point that lands here.
+    evaluate_sampled : the verification on the unit circle.
 
     Examples
     --------

@@ -24,6 +24,14 @@ evaluated at s = j w) it holds at the grid frequencies only (``exact`` is False)
 
 :func:`sampled_stacked_responses` evaluates the two rows directly on the unit circle
 in the delta operator (no w-plane), as the gridded design and the tests use them.
+
+References
+----------
+.. [1] N. A. Bruinsma and M. Steinbuch, "A fast algorithm to compute the
+   H-infinity-norm of a transfer function matrix", Systems & Control Letters 14
+   (1990) 287-293 (SLICOT AB13DD).
+.. [2] R. H. Middleton and G. C. Goodwin, *Digital Control and Estimation: A
+   Unified Approach*, Prentice Hall, 1990 (the delta operator).
 """
 
 from __future__ import annotations
@@ -130,6 +138,10 @@ def evaluate_sampled(
         If Q is not a SISO causal filter with ``dt = Ts``, or Q = 1.
     TypeError
         If ``problem`` is not a SampledProblem.
+
+    See Also
+    --------
+    qconvex.evaluate : the continuous evaluator it runs in the w-plane.
 
     Notes
     -----

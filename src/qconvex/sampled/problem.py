@@ -16,6 +16,13 @@ Weights (see :mod:`qconvex.sampled.weights`): discrete rational weights with
 ``dt = Ts`` give a **certified** problem; a continuous-time weight (evaluated at
 s = j w) or frequency data makes it **grid only**, defined on ``grid`` (default: a
 log grid of ``grid_points`` frequencies below Nyquist).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
+.. [2] R. H. Middleton and G. C. Goodwin, *Digital Control and Estimation: A
+   Unified Approach*, Prentice Hall, 1990 (the delta operator).
 """
 
 from __future__ import annotations

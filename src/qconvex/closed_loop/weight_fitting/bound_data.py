@@ -150,6 +150,10 @@ def bound_data(
         If C does not stabilise Pn, or ||W_T T0||_inf >= 1 (E(w) <= 0 somewhere; the
         message says where), proven on continuous frequency.
 
+    See Also
+    --------
+    robustness_weight_from_bound, performance_weight_from_sensitivity : rational weights above these bounds.
+
     Notes
     -----
     1/E = |W_T S0| / (1 - |W_T T0|) and |W_SD S0| are evaluated from the factored

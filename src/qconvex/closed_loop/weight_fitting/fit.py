@@ -557,6 +557,10 @@ def fit_upper_bound(
     TimeLimitError
         If no fit was completed in time.
 
+    See Also
+    --------
+    robustness_weight_from_bound : the same fit, certified against (23).
+
     Notes
     -----
     Minimises the trapezoid integral of log(|W|/m) over log w subject to |W| >= m at

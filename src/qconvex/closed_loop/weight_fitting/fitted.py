@@ -3,6 +3,11 @@
 The tightness of an upper bound |W| >= m is log10(|W| / m) on the fit grid; its mean
 is the trapezoid integral over log10 w divided by the band's width in decades, the
 quantity the fit minimises (:mod:`qconvex.closed_loop.weight_fitting.fit`).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 2.3, (23) and (27).
 """
 
 from __future__ import annotations

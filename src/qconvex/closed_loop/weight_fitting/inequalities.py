@@ -255,6 +255,11 @@ def certify_robustness_weight(
     -------
     MagnitudeCertificate
 
+    See Also
+    --------
+    certify_performance_weight : (27).
+    qconvex.check_robustness_weight : the same condition on a grid.
+
     Examples
     --------
     >>> from qconvex.cases import load_case
@@ -291,6 +296,11 @@ def certify_performance_weight(
     Returns
     -------
     MagnitudeCertificate
+
+    See Also
+    --------
+    certify_robustness_weight : (23).
+    qconvex.check_performance_weight : the same condition on a grid.
     """
     inequality = performance_inequality(plant, controller, sensitivity_weight, performance_weight)
     return certify(inequality, margin, time_limit=time_limit)

@@ -128,6 +128,12 @@ def robustness_weight_from_bound(
     TimeLimitError
         If no fit was completed in time.
 
+    See Also
+    --------
+    performance_weight_from_sensitivity : the W_C of (27).
+    certify_robustness_weight : the certificate for any given W_TD.
+    qconvex.closed_loop.derive_weights : both fits for a ClosedLoopProblem.
+
     Notes
     -----
     (23) reads |W_TD^-1| < E = |W_T^-1 (1 + L)| - |L|; with margin, E |W_TD| >= 1 + margin,
@@ -232,6 +238,11 @@ def performance_weight_from_sensitivity(
         If C does not stabilise Pn, or the fit could not be certified.
     TimeLimitError
         If no fit was completed in time.
+
+    See Also
+    --------
+    robustness_weight_from_bound : the W_TD of (23).
+    certify_performance_weight : the certificate for any given W_C.
 
     Notes
     -----
