@@ -38,6 +38,11 @@ so it serves every :class:`qconvex.problem.StackedProblem`: for the closed-loop
 rows of (20), A = W_SD (1 - Q) / (1 + L) and B = W_T T0 + (W_T / (1 + L)) Q, the
 constant part W_T T0 realised in parallel with the weighted Q.
 
+This module is one algorithm and reads best whole: the bracketing iteration, the
+realisations it runs on (with the exact cancellation of the zeros of 1 - Q) and the
+cross-check against exact pointwise values that guards every reported figure share
+their rows and tolerances.
+
 Problems that are not a StackedProblem bring their own evaluator, registered with
 :func:`register_evaluator` by the package that defines them: the closed-loop problem
 (20) (:mod:`qconvex.closed_loop.evaluation`) and the sampled problem on the unit

@@ -25,7 +25,9 @@ Three steps, each bounded in steps and time:
    stable Q of relative degree >= k on the original problem too.
 
 Nothing here trusts the solver's success flag alone: a gamma counts as reached only
-through a verified filter.
+through a verified filter.  The module is one algorithm (the three steps share the
+set-up of the synthesis, its settings and its record of candidates) and reads best
+whole.
 
 References
 ----------
