@@ -29,6 +29,17 @@ def test_options_a_method_does_not_take_are_not_swept():
     assert len(jobs) == 1 and jobs[0].options == ()
 
 
+def test_the_old_name_of_the_cone_form_is_still_swept():
+    """``formulation`` was the SOCP's cone form before ``cone_form``: a sweep over it
+    still varies the cone form (make_route maps the name, with a DeprecationWarning)."""
+    spec = SweepSpec("two_inertia_joint", ("socp", "binomial"), (0,),
+                     options={"formulation": ("stacked", "separate")})
+    jobs = sweep_jobs(spec)
+    assert [dict(job.options).get("formulation") for job in jobs if job.method == "socp"] == \
+        ["stacked", "separate"]
+    assert all(job.options == () for job in jobs if job.method == "binomial")
+
+
 @pytest.fixture(scope="module")
 def serial_table():
     return sweep(SPEC, parallel=False)

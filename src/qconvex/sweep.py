@@ -122,7 +122,9 @@ def sweep_jobs(spec: SweepSpec) -> list[SweepJob]:
     jobs: list[SweepJob] = []
     for method in spec.methods:
         route = ROUTES[method]
-        accepted = {f.name for f in dataclasses.fields(route) if f.init}
+        # options under an old name (e.g. the SOCP's formulation=, now cone_form=) are
+        # passed on too: make_route maps them, with a DeprecationWarning
+        accepted = {f.name for f in dataclasses.fields(route) if f.init} | set(route.renamed_options)
         names = [name for name in option_names if name in accepted]
         extras = (0,) if route.requires_classical_structure else spec.extra_orders
         for k, q, extra in itertools.product(degrees, spec.internal_model_orders, extras):
