@@ -2,7 +2,7 @@
 
 A :class:`SweepSpec` names a built-in case and the axes to sweep: methods,
 internal-model orders q, orders n (as n - k - q), relative degrees k and any route
-option (pole family, bandwidth, grid density, lambda, formulation, ...).  The
+option (pole family, bandwidth, grid density, lambda, cone form, ...).  The
 combinations are the Cartesian product of the axes, restricted per method to
 
 * the options that method's route accepts (an option axis is ignored for methods
@@ -111,7 +111,7 @@ class SweepRow:
 def sweep_jobs(spec: SweepSpec) -> list[SweepJob]:
     """The combinations of a spec, in a deterministic order (see the module notes)."""
     from .cases import load_case
-    from .design import ROUTES, available_methods
+    from .pipeline import ROUTES, available_methods
 
     case = load_case(spec.case)
     unknown = sorted(set(spec.methods) - set(available_methods()))
@@ -122,7 +122,9 @@ def sweep_jobs(spec: SweepSpec) -> list[SweepJob]:
     jobs: list[SweepJob] = []
     for method in spec.methods:
         route = ROUTES[method]
-        accepted = {f.name for f in dataclasses.fields(route) if f.init}
+        # options under an old name (e.g. the SOCP's formulation=, now cone_form=) are
+        # passed on too: make_route maps them, with a DeprecationWarning
+        accepted = {f.name for f in dataclasses.fields(route) if f.init} | set(route.renamed_options)
         names = [name for name in option_names if name in accepted]
         extras = (0,) if route.requires_classical_structure else spec.extra_orders
         for k, q, extra in itertools.product(degrees, spec.internal_model_orders, extras):
@@ -139,7 +141,7 @@ def run_job(job: SweepJob) -> SweepRow:
     """Run one design and turn its outcome (or error) into a row; never raises for
     errors of qconvex or of the route's options."""
     from .cases import load_case
-    from .design import design
+    from .pipeline import design
 
     base = dict(index=job.index, case=job.case, method=job.method, order=job.order,
                 relative_degree=job.relative_degree, internal_model_order=job.internal_model_order,
@@ -197,7 +199,7 @@ class SweepTable:
 
     def to_json(self, path: str | None = None) -> str:
         """JSON text (a list of records; written to ``path`` when given)."""
-        from .serialization import to_jsonable
+        from .jsonable import to_jsonable
 
         return _written(json.dumps(to_jsonable(self.records()), indent=2, allow_nan=False), path)
 

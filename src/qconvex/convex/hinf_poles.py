@@ -2,8 +2,9 @@
 
 The full-order H-infinity Q of (29) (paper Section 1, :mod:`qconvex.hinf`) reaches
 the physical limit for its relative degree; its poles are therefore a natural start
-for the fixed-pole convex routes (DESIGN.md section 3, issue 4's pole source).  Two
-things stand in the way, and the rules below handle them.
+for the fixed-pole convex routes (with the optimal poles the SOCP's numerator can
+only match or beat the H-infinity numerator at order n).  Two things stand in the
+way, and the rules below handle them.
 
 Artefact poles
 --------------
@@ -15,7 +16,7 @@ Some poles of the synthesised Q belong to the synthesis, not to the problem:
   1.6e5-2.4e5 rad/s for q = 0, 1, 2, against 7500 rad/s for the highest corner of
   the weights, while the next pole sits at 2100 rad/s);
 * a control-effort row eps |u| puts poles near the frequency where it takes over
-  (DESIGN.md section 3: around 1e6 rad/s).
+  (measured: around 1e6 rad/s).
 
 Kept as fixed poles they make the robustness bound ||W_TD Q|| < 1 infeasible at any
 order below the full one (measured: every order, q = 0, 1, 2, when n < full order),
@@ -39,11 +40,23 @@ SOCP at these poles reaches 0.999-1.000 of the verified H-infinity limit, above 
 family start with pole updates; for n < r the truncated poles make the robustness
 bound infeasible (Hankel-norm closeness of Q says nothing about |W_TD Q| where
 |W_TD| is large), so there the default search keeps the families.
+
+This module is an algorithm: it does not import the routes.  The synthesis it starts
+from is handed in (``synthesise``, :class:`qconvex.routes.hinf.HinfRoute` in
+:mod:`qconvex.routes.pole_choice`).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1 (the full-order H-infinity Q-filter).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996 (balanced truncation; SLICOT AB09AD).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import scipy.linalg
@@ -57,7 +70,13 @@ from ..qfilter import FilterCoefficients
 from ..results import GammaBracket, Status
 from ..structure import Structure
 
-__all__ = ["HinfPoles", "hinf_poles", "split_artefacts", "drop_fastest", "ARTEFACT_RATIO"]
+__all__ = ["HinfPoles", "hinf_poles", "split_artefacts", "drop_fastest", "ARTEFACT_RATIO", "Synthesis"]
+
+#: The full-order H-infinity synthesis :func:`hinf_poles` starts from:
+#: ``synthesise(problem, structure, deadline)`` returns an outcome with ``filter``
+#: (FilterCoefficients), ``upper_bound``, ``n_solves`` and ``details.full_order_gamma``,
+#: as :meth:`qconvex.routes.hinf.HinfRoute.solve` does (the route layer passes it in).
+Synthesis = Callable[[InnerLoopProblem, Structure, Deadline], Any]
 
 #: A pole of the H-infinity Q faster than this times the highest characteristic
 #: frequency of the weights is a synthesis artefact (see the module notes).  Measured
@@ -165,7 +184,7 @@ def _truncated_poles(a: NDArray, b: NDArray, c: NDArray, order: int) -> NDArray:
 
 
 def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadline,
-               artefact_ratio: float = ARTEFACT_RATIO) -> HinfPoles:
+               artefact_ratio: float = ARTEFACT_RATIO, *, synthesise: Synthesis) -> HinfPoles:
     """The n poles of the full-order H-infinity Q without artefacts, reduced to order n.
 
     Parameters
@@ -178,6 +197,9 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
         Budget of the H-infinity search.
     artefact_ratio : float, optional
         See :data:`ARTEFACT_RATIO`.
+    synthesise : callable
+        The full-order H-infinity synthesis (:data:`Synthesis`), run at
+        Omega(k + q, k, q).
 
     Returns
     -------
@@ -196,17 +218,16 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
     --------
     >>> from qconvex import InnerLoopProblem, Structure, integral_weight, makeweight
     >>> from qconvex.limits import Deadline
+    >>> from qconvex.routes.hinf import HinfRoute
     >>> problem = InnerLoopProblem(integral_weight(0, 1.0), makeweight(0.01, 50.0, 3.0, order=2))
-    >>> start = hinf_poles(problem, Structure(3, 2, 0), Deadline(10.0))
+    >>> start = hinf_poles(problem, Structure(3, 2, 0), Deadline(10.0), synthesise=HinfRoute().solve)
     >>> start.poles.size, bool(all(start.poles.real < 0))
     (3, True)
     """
-    from ..routes.hinf import HinfRoute  # deferred: the routes import the convex package
-
     if not (np.isfinite(artefact_ratio) and artefact_ratio > 0):
         raise ValueError(f"artefact_ratio must be finite and > 0, got {artefact_ratio!r}")
     k, q, n = structure.relative_degree, structure.internal_model_order, structure.order
-    full = HinfRoute().solve(problem, Structure(k + q, k, q), deadline)
+    full = synthesise(problem, Structure(k + q, k, q), deadline)
     coefficients = full.filter
     corners = problem.characteristic_frequencies()
     top = float(corners[-1]) if corners.size else coefficients.frequency_scale

@@ -35,6 +35,11 @@ and since gamma* solves t*(gamma*, theta) = 1,
 
 This is exact where the optimum is differentiable (a unique active set); at a kink it
 is one element of the generalised gradient.  It costs one cone solve at gamma.
+
+References
+----------
+.. [1] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, chapter 5 (duality and sensitivity of the optimal value).
 """
 
 from __future__ import annotations
@@ -50,7 +55,7 @@ from ..results import GammaBracket, Status
 from .frequency_data import AffineRows, affine_rows, apply_step
 from .parametrization import ScaledFilter
 from .pole_parameters import PoleParameters
-from .socp import SolveOutcome, SolverSettings, _cone_blocks, solve_peak
+from .socp import SolveOutcome, SolverSettings, cone_blocks, solve_peak
 
 __all__ = ["linearised_rows", "PoleGradient", "pole_gradient", "filter_at"]
 
@@ -138,7 +143,7 @@ class PoleGradient:
 
 def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structure,
                   omega: ArrayLike, gamma: float, settings: SolverSettings = SolverSettings(),
-                  formulation: str = "stacked") -> PoleGradient:
+                  cone_form: str = "stacked") -> PoleGradient:
     """d t*(gamma, theta) / d theta and d t* / d gamma from the cone duals (module notes).
 
     Parameters
@@ -155,7 +160,7 @@ def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structu
         > 0; near gamma*(theta) for :attr:`PoleGradient.log_gamma_gradient`.
     settings : SolverSettings, optional
         Solver limits.
-    formulation : {"stacked", "separate"}, optional
+    cone_form : {"stacked", "separate"}, optional
         Cone form (:mod:`.socp`).
 
     Returns
@@ -180,7 +185,7 @@ def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structu
     start = filter_at(parameters, structure)
     rows = affine_rows(problem, start, omega)
     transform = rows.conditioning_transform()
-    solution = solve_peak(rows.transformed(transform), gamma, settings, formulation)
+    solution = solve_peak(rows.transformed(transform), gamma, settings, cone_form)
     if solution.outcome is not SolveOutcome.SOLVED or solution.duals is None:
         raise SolverError(
             f"the peak program at gamma = {gamma:.6g} was not solved to tolerance "
@@ -190,13 +195,13 @@ def pole_gradient(problem: InnerLoopProblem, parameters: PoleParameters, structu
     optimum = apply_step(start, transform @ solution.y, free_denominator=False)
     fixed, du, dv = _pole_columns(problem, optimum, parameters, omega)
     # s = b - A x: the theta columns of A for rows (0, dU, dV) give -ds/dtheta, and b of
-    # the rows (u*, 0) at gamma = 1 gives ds/dgamma (the layout of _cone_blocks)
+    # the rows (u*, 0) at gamma = 1 gives ds/dgamma (the layout of cone_blocks)
     zero = np.zeros_like(du)
-    a_theta = _cone_blocks(AffineRows(omega, fixed.performance * 0, du, fixed.robustness * 0, dv,
-                                      zero), gamma, formulation)[0][0][:, 1:]
-    b_gamma = _cone_blocks(AffineRows(omega, fixed.performance, zero[:, :0],
+    a_theta = cone_blocks(AffineRows(omega, fixed.performance * 0, du, fixed.robustness * 0, dv,
+                                      zero), gamma, cone_form)[0][0][:, 1:]
+    b_gamma = cone_blocks(AffineRows(omega, fixed.performance, zero[:, :0],
                                       fixed.robustness * 0, zero[:, :0], zero[:, :0]),
-                           1.0, formulation)[1][0]
+                           1.0, cone_form)[1][0]
     z = solution.duals.ravel()
     return PoleGradient(gamma=float(gamma), peak=float(solution.t),
                         peak_gradient=z @ a_theta, peak_slope=float(-z @ b_gamma))

@@ -45,6 +45,11 @@ The result is never worse than the start.
 
 Every quantity is a deterministic function of the inputs (no randomness, no
 wall-clock decision unless the deadline is hit).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations
@@ -59,7 +64,7 @@ from ..domains import domain_of
 from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import Status
-from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
+from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
                           continuous_gamma)
 from .frequency_data import affine_rows, apply_step
 from .gamma_search import GammaSearchSettings, search_gamma
@@ -199,7 +204,7 @@ class _Search:
 
     def _ratios(self, candidate: ScaledFilter, omega: NDArray) -> NDArray:
         rows = affine_rows(self.problem, candidate, omega)
-        return rows.ratios(np.zeros(rows.n_variables), self.settings.formulation)
+        return rows.ratios(np.zeros(rows.n_variables), self.settings.cone_form)
 
     def solve(self, parameters: PoleParameters, probe: float | None,
               active: NDArray) -> _Point | None:
@@ -207,7 +212,7 @@ class _Search:
         start = filter_at(parameters, self.structure)
         if not self.domain.is_stable(start.poles()):
             return None
-        formulation = self.settings.formulation
+        cone_form = self.settings.cone_form
         tol = self.settings.certificate_tolerance
         point = None
         for _ in range(self.settings.max_refinements):
@@ -215,9 +220,9 @@ class _Search:
             transform = rows.conditioning_transform()
             rows_t = rows.transformed(transform)
             result = search_gamma(
-                lambda g: solve_peak(rows_t, g, self.settings.solver, formulation,
+                lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
                                      time_limit=self.deadline.remaining()),
-                lambda y: rows_t.achieved_gamma(y, formulation), self.exact, self.deadline,
+                lambda y: rows_t.achieved_gamma(y, cone_form), self.exact, self.deadline,
                 probe=probe,
             )
             self.solves += result.n_solves
@@ -240,7 +245,7 @@ class _Search:
 
     def _violations(self, candidate: ScaledFilter, omega: NDArray, threshold: float) -> NDArray:
         ratios = self._ratios(candidate, omega)
-        return omega[_local_minima(ratios, threshold, self.settings.max_added)]
+        return omega[local_minima(ratios, threshold, self.settings.max_added)]
 
     def verify(self, point: _Point) -> _Point | None:
         """The point with its verified gamma, re-solved while the verification falls short."""
@@ -252,7 +257,7 @@ class _Search:
                 verified, binding = float(np.min(self._ratios(point.filter, omega))), []
             else:
                 verified, binding, _ = continuous_gamma(self.problem, coefficients,
-                                                        self.settings.formulation)
+                                                        self.settings.cone_form)
             if verified >= point.gamma * (1.0 - tol) or self.problem.is_frequency_data:
                 return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
             extra = np.array([w for w in binding if math.isfinite(w) and w > 0], dtype=float)
@@ -282,11 +287,11 @@ class _Search:
             numerator.robustness_matrix.real, numerator.robustness_matrix.imag]))
         rows_t = rows.transformed(transform)
         ball = (np.eye(rows_t.n_variables)[:m], radius)
-        formulation = self.settings.formulation
+        cone_form = self.settings.cone_form
         result = search_gamma(
-            lambda g: solve_peak(rows_t, g, self.settings.solver, formulation,
+            lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
                                  time_limit=self.deadline.remaining(), ball=ball),
-            lambda y: rows_t.achieved_gamma(y, formulation), self.model, self.deadline,
+            lambda y: rows_t.achieved_gamma(y, cone_form), self.model, self.deadline,
             lower=point.gamma, best=np.zeros(rows_t.n_variables),
         )
         self.solves += result.n_solves

@@ -1,8 +1,8 @@
 """Where the fixed poles of the convex routes come from: given, family + bandwidth search, update.
 
 With N fixed, (29) is convex in the numerator, but the result depends mostly on N
-(DESIGN.md section 3: best binomial poles reach 0.84-0.95 of the H-infinity limit,
-reduced H-infinity poles 0.988-0.998).  This module provides
+(measured on the built-in cases: the best binomial poles reach 0.84-0.95 of the
+H-infinity limit, the reduced H-infinity poles 0.988-0.998).  This module provides
 
 * :func:`denominator_from_poles` and :func:`denominator_from_coefficients`: checked
   user input (stable, conjugate-closed, a_0 normalised to 1);
@@ -38,6 +38,13 @@ roots anyway, and a step whose filter fails that check is discarded by the searc
 update runs the gamma search of :mod:`.gamma_search` on this program, then the new
 poles are re-solved and certified by :func:`.certificate.design_fixed_poles`; the
 update stops when the verified gamma no longer grows by ``update_tolerance``.
+
+References
+----------
+.. [1] A. Karimi and G. Galdos, "Fixed-order H-infinity controller design for
+   nonparametric models by convex optimization", Automatica 46 (2010) 1388-1394, the convex-concave pole update.
+.. [2] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2.
 """
 
 from __future__ import annotations
@@ -60,7 +67,7 @@ from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import Status
 from ..structure import Structure
-from .certificate import (FixedPoleResult, FixedPoleSettings, _local_minima, base_grid,
+from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
                           design_fixed_poles)
 from .frequency_data import affine_rows, apply_step, denominator_rows
 from .gamma_search import GammaSearchSettings, search_gamma
@@ -358,7 +365,7 @@ def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: ND
     rows_t = rows.transformed(transform)
     # rho(inf) - 1 = da'_n / a'_n, in the coordinates y
     leading = transform[n - 1, :] / current.denominator[-1]
-    formulation = settings.formulation
+    cone_form = settings.cone_form
 
     domain = domain_of(problem)
 
@@ -366,14 +373,14 @@ def _update_step(problem: StackedProblem, current: ScaledFilter, frequencies: ND
         candidate = apply_step(current, transform @ y, free_denominator=True)
         if not domain.is_stable(candidate.poles()):
             return 0.0
-        return rows_t.achieved_gamma(y, formulation)
+        return rows_t.achieved_gamma(y, cone_form)
 
-    start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), formulation)
+    start_gamma = rows_t.achieved_gamma(np.zeros(rows_t.n_variables), cone_form)
     stability = domain.stability_grid(frequencies, current.poles())
     # rho only: the weights need not be known on the stability grid (frequency data)
     stability_rows = (denominator_rows(current, domain.variable(stability)) @ transform).real
     result = search_gamma(
-        lambda g: solve_peak(rows_t, g, settings.solver, formulation, trust_radius=trust_radius,
+        lambda g: solve_peak(rows_t, g, settings.solver, cone_form, trust_radius=trust_radius,
                              leading_row=leading, time_limit=deadline.remaining(),
                              stability_rows=stability_rows),
         achieved, search, deadline, lower=start_gamma, best=np.zeros(rows_t.n_variables),
@@ -421,11 +428,11 @@ def _checked_step(problem: StackedProblem, current: ScaledFilter, frequencies: N
         if step is None or deadline.expired():
             return step, frequencies, solves
         gridded = affine_rows(problem, step, frequencies).achieved_gamma(
-            np.zeros(step.structure.free_coefficients), settings.formulation)
+            np.zeros(step.structure.free_coefficients), settings.cone_form)
         omega = base_grid(problem, settings, step.poles())
         rows = affine_rows(problem, step, omega)
-        ratios = rows.ratios(np.zeros(rows.n_variables), settings.formulation)
-        worst = _local_minima(ratios, gridded * (1.0 - settings.certificate_tolerance),
+        ratios = rows.ratios(np.zeros(rows.n_variables), settings.cone_form)
+        worst = local_minima(ratios, gridded * (1.0 - settings.certificate_tolerance),
                               settings.max_added)
         if worst.size == 0:
             return step, frequencies, solves

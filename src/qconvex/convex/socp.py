@@ -11,7 +11,8 @@ For fixed gamma and rows u(y), v(y), rho(y) of :mod:`.frequency_data` the progra
 with two cones |gamma u_j| <= t - 1 + Re rho_j and |v_j| <= t - 1 + Re rho_j
 ("separate").  For fixed poles rho = 1 and the right side is t.  The program is
 always feasible (t large), so gamma is accepted iff t*(gamma) <= 1 and no
-infeasibility certificate is ever needed (DESIGN.md section 3).  An optional trust
+infeasibility certificate is ever needed (the solver never has to prove that a
+cone program is empty, the case interior-point solvers handle worst).  An optional trust
 region |rho_j - 1| <= r (one 3-cone per frequency, and the same bound on the limit
 at infinite frequency) is used by the convex-concave pole update, and optional
 linear bounds B y <= c (``bounds``) or a ball ||S y|| <= r (``ball``) by the
@@ -27,9 +28,17 @@ inaccurate or failed, never as infeasible.
 Why Clarabel directly and not cvxpy: the program has p + 1 variables and a few
 dozen cones, and its grid grows during the certificate loop (which would force a
 cvxpy recompilation each time); canonicalisation through cvxpy costs more than the
-solve itself at this size (DESIGN.md measured 0.4-0.9 s per rebuilt step against
-~95 ms for a direct Clarabel call on 1000 points).  The matrices are assembled here
-with numpy in a few microseconds per cone.
+solve itself at this size (measured: 0.4-0.9 s per rebuilt step against ~95 ms for
+a direct Clarabel call on 1000 points; ``benchmarks/socp_speed.py``).  The matrices
+are assembled here with numpy in a few microseconds per cone.
+
+References
+----------
+.. [1] S. Boyd and L. Vandenberghe, *Convex Optimization*, Cambridge University
+   Press, 2004, section 4.4.2 (second-order cone programs) and chapter 5 (the dual
+   bound).
+.. [2] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations
@@ -133,7 +142,7 @@ class PeakSolution:
     duals: NDArray[np.float64] | None = None
 
 
-def _cone_blocks(rows: AffineRows, gamma: float, formulation: str) -> tuple[list, list, list]:
+def cone_blocks(rows: AffineRows, gamma: float, cone_form: str) -> tuple[list, list, list]:
     """(A blocks, b blocks, cones) for the constraints of every row."""
     p = rows.n_variables
     J = rows.size
@@ -152,7 +161,7 @@ def _cone_blocks(rows: AffineRows, gamma: float, formulation: str) -> tuple[list
     au, bu = block(u, U, gamma)
     av, bv = block(v, V, 1.0)
     zero = np.zeros((J, 1))
-    if formulation == "stacked":
+    if cone_form == "stacked":
         a = np.concatenate([head, au, av], axis=1).reshape(J * 5, p + 1)
         b = np.concatenate([zero, bu, bv], axis=1).reshape(J * 5)
         cones = [clarabel.SecondOrderConeT(5)] * J
@@ -167,7 +176,7 @@ def solve_peak(
     rows: AffineRows,
     gamma: float,
     settings: SolverSettings,
-    formulation: str = "stacked",
+    cone_form: str = "stacked",
     trust_radius: float | None = None,
     leading_row: NDArray[np.float64] | None = None,
     time_limit: float | None = None,
@@ -185,7 +194,7 @@ def solve_peak(
         >= 0.
     settings : SolverSettings
         Iteration, time and tolerance limits.
-    formulation : {"stacked", "separate"}
+    cone_form : {"stacked", "separate"}
         One 5-cone per frequency, or two 3-cones.
     trust_radius : float, optional
         r of the trust region |rho_j - 1| <= r (pole update only).
@@ -207,7 +216,7 @@ def solve_peak(
     PeakSolution
     """
     p = rows.n_variables
-    a_blocks, b_blocks, cones = _cone_blocks(rows, gamma, formulation)
+    a_blocks, b_blocks, cones = cone_blocks(rows, gamma, cone_form)
     if trust_radius is not None:
         J = rows.size
         a = np.zeros((J, 3, p + 1))
@@ -275,7 +284,7 @@ def solve_peak(
     lower = float(solution.obj_val_dual) if outcome is SolveOutcome.SOLVED else None
     duals = None
     if outcome is SolveOutcome.SOLVED:
-        width = 5 if formulation == "stacked" else 6
+        width = 5 if cone_form == "stacked" else 6
         duals = np.asarray(solution.z, dtype=float)[: rows.size * width].reshape(rows.size, width)
     return PeakSolution(
         gamma=float(gamma), outcome=outcome,

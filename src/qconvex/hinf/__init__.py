@@ -5,12 +5,19 @@
 * :mod:`~qconvex.hinf.riccati`: the Riccati test and the controller, descriptor form;
 * :mod:`~qconvex.hinf.internal_model`: roots of Q and the approximation (10);
 * :mod:`~qconvex.hinf.synthesis`: the bounded gamma search with verified candidates;
-* :mod:`~qconvex.hinf.reduction`: reduction to the requested order, k and q exact;
-* :mod:`~qconvex.hinf.limit`: :func:`hinf_limit`, the full-order optimum.
+* :mod:`~qconvex.hinf.reduction`: reduction to the requested order, k and q exact.
 
-The route itself is :class:`qconvex.routes.hinf.HinfRoute` (``method="hinf"``).
+The route itself is :class:`qconvex.routes.hinf.HinfRoute` (``method="hinf"``), and
+the full-order optimum :func:`qconvex.hinf_limit` (:mod:`qconvex.physical_limit`)
+runs it through :func:`qconvex.design`; this package imports neither.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1.
+.. [2] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing
+   controllers that satisfy an H-infinity-norm bound and relations to risk
+   sensitivity", Systems & Control Letters 11 (1988) 167-172.
+.. [3] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996.
 """
-
-from .limit import HinfLimit, hinf_limit
-
-__all__ = ["HinfLimit", "hinf_limit"]

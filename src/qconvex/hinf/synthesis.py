@@ -25,7 +25,16 @@ Three steps, each bounded in steps and time:
    stable Q of relative degree >= k on the original problem too.
 
 Nothing here trusts the solver's success flag alone: a gamma counts as reached only
-through a verified filter.
+through a verified filter.  The module is one algorithm (the three steps share the
+set-up of the synthesis, its settings and its record of candidates) and reads best
+whole.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1, equations (3)-(10).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, H-infinity synthesis.
 """
 
 from __future__ import annotations

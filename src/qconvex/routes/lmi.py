@@ -1,13 +1,21 @@
 """The grid-free convex route of (29): bounded-real LMI with fixed poles, gamma search.
 
 ``design(problem, structure, method="lmi", poles=..., **options)`` takes the same
-pole options as ``method="socp"`` (:class:`qconvex.routes.socp.ConvexRouteOptions`).
+pole options as ``method="socp"`` (:class:`qconvex.routes.convex_common.ConvexRouteOptions`).
 The poles are fixed or chosen exactly as there (the bandwidth search and the pole
 updates use the SOCP, whose solves are much cheaper than the SDP's); the free
 numerator is then found by the gamma search on the KYP SDP of
 :mod:`qconvex.convex.lmi`, with every candidate verified by the exact evaluator.
 With ``warm_start=True`` the certified SOCP filter at the same poles is the first
 lower bound, so the LMI only has to close the bracket.  Rational weights only.
+
+References
+----------
+.. [1] P. Gahinet and P. Apkarian, "A linear matrix inequality approach to
+   H-infinity control", International Journal of Robust and Nonlinear Control 4
+   (1994) 421-448.
+.. [2] S. Boyd, L. El Ghaoui, E. Feron and V. Balakrishnan, *Linear Matrix
+   Inequalities in System and Control Theory*, SIAM, 1994 (the bounded-real lemma).
 """
 
 from __future__ import annotations
@@ -29,7 +37,8 @@ from ..convex.lmi import LmiProgram, affine_realization, exact_gamma
 from ..convex.parametrization import ScaledFilter
 from ..convex.socp import SolverSettings
 from .base import RouteOutcome
-from .socp import ConvexRouteOptions, SocpDetails, choose_poles
+from .convex_common import ConvexRouteOptions, SocpDetails
+from .pole_choice import choose_poles
 
 __all__ = ["LmiRoute"]
 
@@ -45,8 +54,8 @@ class LmiRoute(ConvexRouteOptions):
     ----------
     warm_start : bool, optional
         Start the gamma search from the certified SOCP filter at the same poles.
-    (all options of :class:`~qconvex.routes.socp.ConvexRouteOptions`; only the
-    "stacked" formulation exists for the LMI)
+    (all options of :class:`~qconvex.routes.convex_common.ConvexRouteOptions`; only the
+    "stacked" cone form exists for the LMI)
 
     Examples
     --------
@@ -59,13 +68,14 @@ class LmiRoute(ConvexRouteOptions):
     """
 
     name: ClassVar[str] = "lmi"
+    needs_rational_weights: ClassVar[bool] = True
     warm_start: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.formulation != "stacked":
+        if self.cone_form != "stacked":
             raise ValueError("method='lmi' solves the stacked norm of (29) only; "
-                             f"got formulation={self.formulation!r}")
+                             f"got cone_form={self.cone_form!r}")
 
     def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
         """Fix or choose the poles, then bisect on the KYP SDP; see the module docstring."""
@@ -108,7 +118,7 @@ class LmiRoute(ConvexRouteOptions):
         feasible = [g for g, t in zip(search.gammas, search.peaks) if t <= 1.0]
         claimed = max(feasible) if feasible else search.lower
         details = SocpDetails(
-            formulation="lmi", pole_source=choice.source, family=choice.family,
+            cone_form="lmi", pole_source=choice.source, family=choice.family,
             bandwidth=choice.bandwidth, poles=tuple(complex(p) for p in final.poles()),
             gridded_gamma=claimed, grid_size=0, base_grid_size=0, n_refinements=0,
             certified=True, upper_bound=search.upper, gamma_path=choice.gamma_path,

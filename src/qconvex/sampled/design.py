@@ -11,7 +11,7 @@ problem).  :func:`design_sampled` then does what :func:`qconvex.design` does for
 1. check the structure against the problem (integrators at z = 1, |W_TD(1)| < 1)
    and the route's fixed poles (stable in the delta disc |1 + Ts p| < 1);
 2. run the route under its time limit and check the structure of its filter (k and
-   q exact, and n): :func:`qconvex.design.run_route`, shared with (29) and (20);
+   q exact, and n): :func:`qconvex.pipeline.run_route`, shared with (29) and (20);
 3. wrap the result as a :class:`~qconvex.sampled.DeltaFilter` and verify it on the
    unit circle
    (:func:`~qconvex.sampled.evaluate_sampled`; certified for rational weights, on the
@@ -30,6 +30,11 @@ two differences: ``poles`` and ``denominator`` are in delta (rad/s-like;
 z_p = 1 + Ts p), so the continuous choice carries over as Ts -> 0; and the SOCP
 route's continuous H-infinity start is off (``hinf_start=False``, ``poles="hinf"``
 refused): it synthesises a continuous Q whose certified bound does not bound Q(z).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
 """
 
 from __future__ import annotations
@@ -37,6 +42,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InfeasibleError, InvalidStructureError
+from ..pipeline import ROUTES, make_route, register_designer, run_route
 from ..results import GammaBracket, Status
 from ..structure import Structure
 from .delta import DeltaFilter
@@ -46,8 +52,9 @@ from .results import SampledDesign
 
 __all__ = ["design_sampled", "SAMPLED_METHODS"]
 
-#: The methods that design sampled filters (the others are continuous-time only).
-SAMPLED_METHODS = ("socp", "binomial", "butterworth", "bessel")
+#: The methods that design sampled filters (the others are continuous-time only): the
+#: routes with ``designs_sampled``.
+SAMPLED_METHODS = tuple(name for name, route in ROUTES.items() if route.designs_sampled)
 
 
 def _check_fixed_poles(route: object, problem: SampledProblem, structure: Structure) -> None:
@@ -130,6 +137,11 @@ def design_sampled(
     InfeasibleError
         If no filter of the structure meets ||W_TD Q||_inf < 1.
 
+    See Also
+    --------
+    qconvex.design : the entry point that lands here.
+    evaluate_sampled : the verification on the unit circle.
+
     Examples
     --------
     >>> from qconvex import Structure, design, makeweight
@@ -141,8 +153,6 @@ def design_sampled(
     >>> result.is_discrete, result.q_filter.dt == Ts, result.gamma > 0
     (True, True, True)
     """
-    from ..design import make_route, run_route  # the core dispatcher imports this module
-
     if not isinstance(problem, SampledProblem):
         raise TypeError(f"problem must be a SampledProblem, got {type(problem).__name__}")
     if not isinstance(structure, Structure):
@@ -172,3 +182,6 @@ def design_sampled(
         claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,
         delta_filter=delta_filter,
     )
+
+
+register_designer(SampledProblem, design_sampled)

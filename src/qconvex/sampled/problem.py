@@ -16,6 +16,13 @@ Weights (see :mod:`qconvex.sampled.weights`): discrete rational weights with
 ``dt = Ts`` give a **certified** problem; a continuous-time weight (evaluated at
 s = j w) or frequency data makes it **grid only**, defined on ``grid`` (default: a
 log grid of ``grid_points`` frequencies below Nyquist).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", problem (29).
+.. [2] R. H. Middleton and G. C. Goodwin, *Digital Control and Estimation: A
+   Unified Approach*, Prentice Hall, 1990 (the delta operator).
 """
 
 from __future__ import annotations
@@ -35,7 +42,7 @@ from ..structure import Structure
 from ..weights import validate_weight
 from .domain import SampledDomain
 from .frequency import check_sampling_time, nyquist_frequency, sampled_grid, validate_sampled_grid
-from .weights import SampledWeight, _kind, validate_sampled_weight
+from .weights import SampledWeight, validate_sampled_weight, weight_kind
 
 __all__ = ["SampledProblem", "WPlaneProblem", "DATA_GRID_POINTS", "DATA_GRID_DECADES"]
 
@@ -130,7 +137,7 @@ class SampledProblem:
         object.__setattr__(self, "sampling_time", ts)
         roles = (("performance_weight W_C", self.performance_weight, True),
                  ("robustness_weight W_TD", self.robustness_weight, False))
-        kinds = [_kind(system, role, ts) for role, system, _ in roles]
+        kinds = [weight_kind(system, role, ts) for role, system, _ in roles]
         grid = self._data_grid(kinds)
         weights = [validate_sampled_weight(system, role, ts, allow_integrators=integrators, grid=grid)
                    for role, system, integrators in roles]

@@ -1,8 +1,9 @@
 """The physical limit: the full-order H-infinity optimum of (29) for a relative degree.
 
 With a stable pseudo plant the H-infinity synthesis ranges over every stable Q of
-relative degree >= k, so its optimum bounds the gamma of any fixed-order filter of
-Omega(n, k, q) (DESIGN.md section 1).  :func:`hinf_limit` runs the H-infinity route
+relative degree >= k (Q = P~ Y, Y stable: :mod:`qconvex.hinf.pseudo_plant`), so its
+optimum bounds the gamma of any fixed-order filter of Omega(n, k, q), whatever n and
+q.  :func:`hinf_limit` runs the H-infinity route
 at full order and returns both ends of what is known:
 
 * ``gamma``: the verified gamma of (29) that the full-order Q reaches on the user's
@@ -24,16 +25,25 @@ of the Riccati test, whose verdicts are trusted only outside noise; see
 :mod:`qconvex.hinf.riccati`).  When W_TD is strictly proper and W_C strictly proper
 the relaxed problem has D12 = 0 and no certified bound exists: ``upper`` then falls
 back to the synthesis problem's bound and ``upper_certified`` is False.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 1.
+.. [2] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing
+   controllers that satisfy an H-infinity-norm bound and relations to risk
+   sensitivity", Systems & Control Letters 11 (1988) 167-172.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..problem import InnerLoopProblem
-from ..results import Design, SolverStatistics
-from ..structure import Structure
-from ..weights import RationalWeight
+from .pipeline import design
+from .problem import InnerLoopProblem
+from .results import Design, SolverStatistics
+from .structure import Structure
+from .weights import RationalWeight
 
 __all__ = ["HinfLimit", "hinf_limit"]
 
@@ -136,6 +146,10 @@ def hinf_limit(
     TypeError
         For ``reduce_order`` or an unknown option.
 
+    See Also
+    --------
+    qconvex.design : ``method="hinf"``, the route it runs at full order.
+
     Examples
     --------
     >>> import control
@@ -145,8 +159,6 @@ def hinf_limit(
     >>> abs(limit.gamma - 10.0) < 1e-2 and limit.upper >= 10.0  # gamma* = 1/(a c) = 10
     True
     """
-    from ..design import design  # deferred: qconvex.design imports the route that imports this package
-
     if "reduce_order" in options:
         raise TypeError("hinf_limit returns the full-order filter; reduce_order is not an option")
     performance = problem.performance

@@ -23,6 +23,11 @@ Two experiments of the paper's Section 2.2, eq. (17), are provided:
 Both return a :class:`SimulationResult` with the signals and the peak and RMS of
 the output error e = r - y (r = 0 here, so e = -y: the deviation of the true plant
 output caused by the disturbance or the noise).
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 2.2, equation (17).
 """
 
 from __future__ import annotations
@@ -30,14 +35,18 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike, NDArray
 
-from .closed_loop import LOOP_INPUTS, DobLoop, UnstableLoopError
+from ..realization import Realization
+from .factors import UnstableLoopError
+from .interconnection import LOOP_INPUTS, LoopStability
 
 __all__ = [
+    "SimulatedLoop",
     "SimulationResult",
     "simulate",
     "simulate_step_disturbance",
@@ -51,6 +60,21 @@ __all__ = [
 DEFAULT_POINTS = 2001
 #: Simulation steps per noise sample in :func:`simulate_sensor_noise`.
 DEFAULT_STEPS_PER_SAMPLE = 4
+
+
+class SimulatedLoop(Protocol):
+    """What the simulations read of a loop: a :class:`qconvex.closed_loop.DobLoop`.
+
+    Attributes
+    ----------
+    realization : Realization
+        The closed loop in state space, inputs (r, d, n), outputs (y, u, d_hat).
+    """
+
+    realization: Realization
+
+    def stability(self) -> LoopStability:
+        """Internal stability of the loop (the eigenvalues of its A)."""
 
 
 def _frozen(values: ArrayLike) -> NDArray[np.float64]:
@@ -215,7 +239,7 @@ def _discretise(a: NDArray, b: NDArray, step: float) -> tuple[NDArray, NDArray]:
 
 
 def simulate(
-    loop: DobLoop,
+    loop: SimulatedLoop,
     t: ArrayLike,
     *,
     reference: ArrayLike | None = None,
@@ -251,6 +275,10 @@ def simulate(
     ValueError
         If the time grid is not uniform from 0, or an input has the wrong length
         or non-finite values.
+
+    See Also
+    --------
+    simulate_step_disturbance, simulate_sensor_noise : the paper's two experiments.
 
     Notes
     -----
@@ -304,7 +332,7 @@ def simulate(
 
 
 def simulate_step_disturbance(
-    loop: DobLoop,
+    loop: SimulatedLoop,
     duration: float,
     *,
     amplitude: float = 1.0,
@@ -338,6 +366,11 @@ def simulate_step_disturbance(
     ValueError
         For a non-positive duration, a zero or non-finite amplitude, or points < 2.
 
+    See Also
+    --------
+    simulate_sensor_noise : the noise experiment of (17).
+    simulate : any inputs.
+
     Notes
     -----
     With q >= 0 (Q(0) = 1) the DOB makes S(0) Pn(0) = 0 for plants of type <= 1 and a
@@ -348,6 +381,7 @@ def simulate_step_disturbance(
     --------
     >>> import control
     >>> s = control.tf('s')
+    >>> from qconvex import DobLoop
     >>> loop = DobLoop(1 / s, control.tf(2.0, 1), 1 / (0.1 * s + 1))
     >>> result = simulate_step_disturbance(loop, 10.0)
     >>> abs(result.final_error) < 1e-8, round(result.peak_error, 4)
@@ -364,7 +398,7 @@ def simulate_step_disturbance(
 
 
 def simulate_sensor_noise(
-    loop: DobLoop,
+    loop: SimulatedLoop,
     duration: float,
     *,
     rms: float,
@@ -408,10 +442,16 @@ def simulate_sensor_noise(
         For non-positive rms, sample_time or duration, duration < sample_time, a
         bad ``steps_per_sample`` or seed.
 
+    See Also
+    --------
+    simulate_step_disturbance : the disturbance experiment of (17).
+    band_limited_noise : the noise samples.
+
     Examples
     --------
     >>> import control
     >>> s = control.tf('s')
+    >>> from qconvex import DobLoop
     >>> loop = DobLoop(1 / s, control.tf(2.0, 1), 1 / (0.1 * s + 1))
     >>> a = simulate_sensor_noise(loop, 1.0, rms=0.01, sample_time=1e-3, seed=7)
     >>> b = simulate_sensor_noise(loop, 1.0, rms=0.01, sample_time=1e-3, seed=7)

@@ -8,7 +8,7 @@ parameter perturbations and a transport delay).  For each plant P_i:
 * **internal stability** of the loop with DOB around P_i, by the Nyquist criterion
   with the exact delay: with P_i = Pn (1 + Delta_i) and Delta_i stable (P_i has no
   unstable pole that Pn does not share), the loop is the nominal loop (internally
-  stable, :func:`qconvex.closed_loop_problem.nominal_loop_poles`) closed by Delta_i
+  stable, :func:`qconvex.closed_loop.nominal_loop_poles`) closed by Delta_i
   around T (Fig. 2), so its unstable poles are the clockwise encirclements of the
   origin by 1 + T(jw) Delta_i(jw) (:func:`nyquist_unstable_poles`).  As a cross-check
   (and the verdict when the criterion does not apply), the eigenvalues of the
@@ -22,7 +22,7 @@ parameter perturbations and a transport delay).  For each plant P_i:
   Below 1 means the small-gain condition (14) holds for this perturbation on the
   grid; it is sufficient for, not equivalent to, internal stability;
 * **coverage (15)**: max_w |Delta_i(jw)| / |W_T(jw)| on the grid (<= 1: W_T covers P_i);
-* the **time-domain responses** of (17) (:mod:`qconvex.simulation`, exact for the
+* the **time-domain responses** of (17) (:mod:`qconvex.closed_loop.simulation`, exact for the
   piecewise-constant inputs): a step input disturbance d (peak and RMS of the output
   error e = -y) and band-limited white sensor noise (peak and RMS of e), with a fixed
   seed so that every plant and every filter sees the same noise.
@@ -38,6 +38,13 @@ tenth of the outer loop's crossover frequency w_c, |L(j w_c)| = 1),
 the first being the attenuation of an input disturbance relative to the open plant
 (y = Pn S d, (17)), the second what the DOB adds to the loop without it.  Both are
 computed from (N - M) / N and the factors of L, accurate however small |S| is.
+
+References
+----------
+.. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
+   Closed Robust Stability", Section 2.2, equations (11)-(16).
+.. [2] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+   Hall, 1996, the Nyquist criterion and robust stability.
 """
 
 from __future__ import annotations
@@ -50,12 +57,13 @@ import control
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .closed_loop import UnstableLoopError, _factors, _roots, _unstable
-from .closed_loop_problem import ClosedLoopProblem, nominal_loop_poles
-from .errors import InvalidStructureError
-from .qfilter import as_filter_coefficients
+from ..errors import InvalidStructureError
+from ..qfilter import as_filter_coefficients
+from ..weights import validate_frequencies
+from .evaluation import nominal_loop_poles
+from .factors import UnstableLoopError, factors, roots, unstable
+from .problem import ClosedLoopProblem
 from .simulation import simulate_sensor_noise, simulate_step_disturbance
-from .weights import validate_frequencies
 
 __all__ = [
     "PlantCheck",
@@ -184,7 +192,7 @@ class PlantFamilyReport:
         Seed of the noise.
     state_space_consistent : bool
         The state-space loop around Pn has the stability verdict of the exact
-        factorisation of the nominal loop (:func:`qconvex.closed_loop_problem.nominal_loop_poles`).
+        factorisation of the nominal loop (:func:`qconvex.closed_loop.nominal_loop_poles`).
         False warns that the interconnection is too badly conditioned for this Q (poles
         spanning many decades): the per-plant stability verdicts and simulations are
         then not reliable.
@@ -349,6 +357,11 @@ def check_plant_family(
     ValueError
         For mismatched labels, a negative delay, or a bad Pade order or noise setting.
 
+    See Also
+    --------
+    low_frequency_attenuation : the disturbance rejection the filter gives at low frequency.
+    qconvex.sampled.check_plant_family : the same for a sampled Q(z).
+
     Examples
     --------
     >>> import control
@@ -391,7 +404,7 @@ def check_plant_family(
     pade = _pade(delay, pade_order) if delay > 0 else None
     nominal_poles = problem.outer_closed_loop_poles if coefficients is None \
         else nominal_loop_poles(problem, coefficients)
-    nominal_stable = not bool(np.any(_unstable(nominal_poles)))
+    nominal_stable = not bool(np.any(unstable(nominal_poles)))
     checks = []
     for name, plant in zip(names, plants):
         error = plant(1j * omega) * np.exp(-1j * omega * delay) / nominal - 1.0
@@ -476,11 +489,12 @@ def nyquist_unstable_poles(
     if problem.is_frequency_data:
         raise InvalidStructureError("nyquist_unstable_poles needs a rational Pn and C")
     coefficients = None if q_filter is None else as_filter_coefficients(q_filter)
-    nominal = problem._nominal
-    assert nominal is not None and problem._loop is not None
-    factors = _factors(plant, "plant P")
-    shared = nominal.poles[_unstable(nominal.poles)].tolist()
-    for pole in factors.poles[_unstable(factors.poles)]:
+    loop = problem.outer_loop
+    assert loop is not None
+    nominal = loop.nominal
+    plant_factors = factors(plant, "plant P")
+    shared = nominal.poles[unstable(nominal.poles)].tolist()
+    for pole in plant_factors.poles[unstable(plant_factors.poles)]:
         match = [i for i, other in enumerate(shared)
                  if abs(other - pole) <= NYQUIST_POLE_MATCH * max(abs(pole), 1.0)]
         if not match:
@@ -491,18 +505,18 @@ def nyquist_unstable_poles(
         gain = problem.loop_gain(w)
         q_values = 0.0 if coefficients is None else coefficients.response(w)
         complementary = (gain + q_values) / (1.0 + gain)
-        error = factors.response(w) * np.exp(-1j * w * delay) / nominal.response(w) - 1.0
+        error = plant_factors.response(w) * np.exp(-1j * w * delay) / nominal.response(w) - 1.0
         return 1.0 + complementary * error
 
-    roots = [factors.poles, factors.zeros, nominal.poles, nominal.zeros,
-             problem._loop.poles, problem._loop.zeros, problem._loop.closed_loop_poles]
+    marks = [plant_factors.poles, plant_factors.zeros, nominal.poles, nominal.zeros,
+             loop.factors.poles, loop.factors.zeros, loop.closed_loop_poles]
     if coefficients is not None:
-        roots += [coefficients.poles(), _roots(coefficients.numerator)]
+        marks += [coefficients.poles(), roots(coefficients.numerator)]
     base = validate_frequencies(frequencies, "frequencies") if frequencies is not None \
         else _grid(problem, coefficients, None)
     omega = np.unique(np.concatenate([
         np.logspace(math.log10(base[0]) - NYQUIST_LOW_DECADES, math.log10(base[0]), 31), base,
-        _resonance_points(np.concatenate(roots)),
+        _resonance_points(np.concatenate(marks)),
     ]))
     omega = omega[(omega > 0) & np.isfinite(omega)]
     values = return_difference(omega)
