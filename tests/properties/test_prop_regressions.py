@@ -227,12 +227,15 @@ def test_fixed_poles_without_free_coefficients_are_evaluated_not_solved():
     """socp, thorough profile: n = k + q with fixed binomial poles (no free numerator
     coefficient) and an improper W_TD = 5e-4 (s/2.67e-6 + 1)^2: the one-variable cone
     solve ended AlmostSolved and the route raised SolverError instead of the typed
-    InfeasibleError.  The poles fix the filter, so it is now evaluated exactly."""
+    InfeasibleError.  The poles fix the filter, so it is evaluated exactly when the cone
+    solve fails (the message then says so); where Clarabel proves the bound infeasible
+    itself (OpenBLAS's Sandybridge and Prescott kernels) its own message names the
+    peak.  Either way the error is the typed InfeasibleError with the peak 1.5."""
     s = control.tf("s")
     corner = 2.6730064086633115e-06
     problem = InnerLoopProblem(integral_weight(1, 0.01),
                                5.000000000000001 * 0.0001 * (s / corner + 1) * (s / corner + 1))
-    with pytest.raises(InfeasibleError, match=r"fix the whole filter .* = 1\.5 >= 1"):
+    with pytest.raises(InfeasibleError, match=r"fix the whole filter .* = 1\.5 >= 1|peaks at >= 1\.5 > 1"):
         design(problem, Structure(3, 2, 1), "socp", poles="binomial", bandwidth=8.4527884516029e-05)
     # a feasible n = k + q design is the family filter itself, with its exact gamma
     feasible = InnerLoopProblem(integral_weight(1, 1.0), makeweight(0.01, 100.0, 4.0))
