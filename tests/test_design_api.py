@@ -131,8 +131,8 @@ def test_unknown_method() -> None:
 
 
 def test_unknown_option_lists_the_valid_ones() -> None:
-    with pytest.raises(TypeError, match=r"design\(method='binomial'\) got unknown option\(s\) \['bandwith'\]; "
-                                        r"valid options: \['bandwidth', 'bandwidth_range'"):
+    with pytest.raises(TypeError, match=r"design\(method='binomial'\) got unknown option\(s\) \['bandwith'\] "
+                                        r"\(did you mean 'bandwidth'\?\); valid options: \['bandwidth', 'bandwidth_range'"):
         design(GOOD, Structure(2, 2, 0), method="binomial", bandwith=10.0)
 
 

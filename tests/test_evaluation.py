@@ -410,8 +410,9 @@ def test_one_iteration_still_gives_a_certified_lower_bound(oracle) -> None:
     assert short.gamma <= dense.gamma * (1 + 1e-12)
     assert short.gamma <= full.gamma * (1 + 1e-12)
     assert short.gamma_upper >= full.gamma * (1 - 1e-12)
-    if short.gamma_upper - short.gamma > GAMMA_TOLERANCE * short.gamma_upper:
-        assert "did not close in 1 steps" in short.message
+    if short.gamma_upper - short.gamma > max(GAMMA_TOLERANCE, 1e-6) * short.gamma_upper:
+        assert "gamma certified within [" in short.message
+    assert full.message == ""  # a closed bracket carries no note
     loose = evaluate(problem, f, tolerance=1e-3)
     assert loose.gamma <= dense.gamma * (1 + 1e-12)
     assert loose.gamma >= dense.gamma * (1 - 2e-3)

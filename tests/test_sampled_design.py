@@ -177,6 +177,8 @@ def test_unknown_options_and_methods():
     with pytest.raises(TypeError, match="unknown option"):
         design(tustin_problem(1e-3), TINY, method="socp", sampling_time=1e-3)
     with pytest.raises(ValueError, match="continuous-time filters only"):
+        design(tustin_problem(1e-3), TINY, method="LMI")
+    with pytest.raises(ValueError, match="unknown method 'nonsense'"):
         design(tustin_problem(1e-3), TINY, method="nonsense")
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 
 import pytest
 
@@ -24,9 +25,18 @@ def test_jobs_are_the_product_restricted_to_what_each_method_fits():
 
 
 def test_options_a_method_does_not_take_are_not_swept():
-    spec = SweepSpec("two_inertia_joint", ("binomial",), (0,), options={"no_such_option": (1, 2, 3)})
+    spec = SweepSpec("two_inertia_joint", ("binomial", "socp"), (0,), options={"pole_updates": (0, 1)})
     jobs = sweep_jobs(spec)
-    assert len(jobs) == 1 and jobs[0].options == ()
+    assert [job.options for job in jobs if job.method == "binomial"] == [()]
+    assert [dict(job.options) for job in jobs if job.method == "socp"] == [{"pole_updates": 0},
+                                                                          {"pole_updates": 1}]
+
+
+def test_an_option_no_method_takes_is_a_spec_error_with_a_suggestion():
+    spec = SweepSpec("two_inertia_joint", ("binomial",), (0,), options={"scan_pionts": (11, 21)})
+    with pytest.raises(InvalidSpecError, match=r"option axis 'scan_pionts' is taken by none of the "
+                                               r"methods \['binomial'\] \(did you mean 'scan_points'\?\)"):
+        sweep_jobs(spec)
 
 
 def test_the_old_name_of_the_cone_form_is_still_swept():
@@ -75,7 +85,8 @@ def test_dask_cluster_gives_the_same_table(serial_table):
 def test_failures_become_rows_not_exceptions():
     spec = SweepSpec("two_inertia_joint", ("binomial",), (0,), options={"bandwidth_range": ((5.0, 1.0),)})
     (row,) = sweep(spec, parallel=False).rows
-    assert row.gamma == 0.0 and row.error.startswith("ValueError: bandwidth_range must be")
+    assert math.isnan(row.gamma) and math.isnan(row.robustness_norm) and not row.succeeded
+    assert row.error.startswith("InvalidOptionError: design(method='binomial'): bandwidth_range must be")
 
 
 def test_exports_are_tidy(serial_table):
@@ -90,6 +101,8 @@ def test_exports_are_tidy(serial_table):
 @pytest.mark.parametrize("data, message", [
     ({"methods": ["binomial"]}, "missing field 'case'"),
     ({"case": "moon", "methods": ["binomial"]}, "field 'case' = 'moon': expected one of"),
+    ({"case": "hdd_nss_v", "methods": ["binomial"]},
+     "field 'case' = 'hdd_nss_v' \\(did you mean 'hdd_nss_v2'\\?\\): expected one of"),
     ({"case": "two_inertia_joint", "methods": []}, "field 'methods' = \\[\\]: expected a non-empty list"),
     ({"case": "two_inertia_joint", "methods": ["binomial"], "internal_model_orders": [0.5]},
      "field 'internal_model_orders' = \\[0.5\\]: expected a non-empty list of integers"),

@@ -90,13 +90,18 @@ from .closed_loop import (
 )
 from .errors import (
     InfeasibleError,
+    InvalidArgumentError,
     InvalidGridError,
+    InvalidOptionError,
     InvalidSpecError,
     InvalidStructureError,
     InvalidWeightError,
+    MissingDependencyError,
     QconvexError,
     SolverError,
     TimeLimitError,
+    UnknownNameError,
+    UnknownOptionError,
 )
 from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
@@ -163,6 +168,11 @@ __all__ = [
     "InvalidWeightError",
     "InvalidGridError",
     "InvalidSpecError",
+    "UnknownNameError",
+    "InvalidOptionError",
+    "UnknownOptionError",
+    "InvalidArgumentError",
+    "MissingDependencyError",
     "InfeasibleError",
     "SolverError",
     "TimeLimitError",

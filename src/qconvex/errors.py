@@ -31,10 +31,18 @@ The last three carry what is known when they are raised (``bracket``, ``status``
 
 from __future__ import annotations
 
-from typing import Any
+import difflib
+from typing import Any, Iterable
 
 __all__ = [
     "QconvexError",
+    "UnknownNameError",
+    "InvalidOptionError",
+    "UnknownOptionError",
+    "InvalidArgumentError",
+    "MissingDependencyError",
+    "did_you_mean",
+    "USER_ERRORS",
     "InvalidStructureError",
     "InvalidWeightError",
     "InvalidGridError",
@@ -63,6 +71,61 @@ class InvalidGridError(QconvexError, ValueError):
 
 class InvalidSpecError(QconvexError, ValueError):
     """A design or sweep specification is malformed; the message names the field."""
+
+
+class UnknownNameError(QconvexError, ValueError):
+    """A method, case or label name that qconvex does not know."""
+
+
+class InvalidOptionError(QconvexError, ValueError):
+    """An option's value breaks its rule (the message names the value and the rule)."""
+
+
+class UnknownOptionError(QconvexError, TypeError):
+    """A method was given an option it does not take.
+
+    As for a function given an unexpected keyword argument, hence ``TypeError``.
+    """
+
+
+class InvalidArgumentError(QconvexError, TypeError):
+    """An argument of the wrong type (``design(problem=...)`` given no problem, ...)."""
+
+
+class MissingDependencyError(QconvexError, ModuleNotFoundError):
+    """An optional dependency is not installed; the message names the extra."""
+
+
+#: Number of near matches :func:`did_you_mean` suggests.
+SUGGESTIONS = 1
+#: Similarity (difflib ratio) a name needs to be suggested.
+SUGGESTION_CUTOFF = 0.6
+
+
+def did_you_mean(name: object, choices: Iterable[str]) -> str:
+    """A " (did you mean 'x'?)" suffix for a near miss of ``name``, else "".
+
+    Parameters
+    ----------
+    name : object
+        The name given (non-strings give no suggestion).
+    choices : iterable of str
+        The valid names.
+
+    Examples
+    --------
+    >>> did_you_mean("time_limt", ["time_limit", "tolerance"])
+    " (did you mean 'time_limit'?)"
+    >>> did_you_mean("wobble", ["time_limit"])
+    ''
+    """
+    if not isinstance(name, str):
+        return ""
+    choices = list(choices)
+    folded = {choice.lower(): choice for choice in choices}
+    matches = difflib.get_close_matches(name.lower(), list(folded), n=SUGGESTIONS,
+                                        cutoff=SUGGESTION_CUTOFF)
+    return f" (did you mean {folded[matches[0]]!r}?)" if matches else ""
 
 
 class _SearchError(QconvexError):
@@ -104,3 +167,12 @@ class SolverError(_SearchError, RuntimeError):
 
 class TimeLimitError(_SearchError, TimeoutError):
     """A search ran out of time before it found any verified design."""
+
+
+#: The errors that mean "the input is wrong" (the CLI exits 2 on them); the search
+#: errors (InfeasibleError, SolverError, TimeLimitError) mean "no design was found".
+USER_ERRORS: tuple[type[QconvexError], ...] = (
+    InvalidStructureError, InvalidWeightError, InvalidGridError, InvalidSpecError,
+    UnknownNameError, InvalidOptionError, UnknownOptionError, InvalidArgumentError,
+    MissingDependencyError,
+)

@@ -85,6 +85,9 @@ Evaluator = Callable[..., Any]
 
 #: Relative width of the gamma bracket at which :func:`evaluate` stops.
 GAMMA_TOLERANCE = 1e-8
+#: Relative width of the gamma bracket below which :func:`evaluate` adds no note
+#: (narrower than the six digits a summary prints).
+BRACKET_NOTE_THRESHOLD = 1e-6
 #: Newton/secant steps allowed in :func:`evaluate` before it reports the bracket.
 MAX_GAMMA_ITERATIONS = 60
 #: Log-spaced exact samples per decade of the cross-check (:func:`_cross_check`).
@@ -474,8 +477,11 @@ def evaluate(
         tolerance, max_iterations,
     )
     _cross_check(problem, coefficients, poles, robustness.value, performance.value, lower)
-    message = "" if upper - lower <= tolerance * upper else (
-        f"gamma bracket [{lower:.6g}, {upper:.6g}] did not close in {max_iterations} steps"
+    # gamma is the certified lower end; a bracket narrower than the printed digits
+    # (the chords stop at the norm's accuracy) is no news for the reader
+    message = "" if upper - lower <= max(tolerance, BRACKET_NOTE_THRESHOLD) * upper else (
+        f"gamma certified within [{lower:.6g}, {upper:.6g}] (relative width "
+        f"{(upper - lower) / upper:.2g}); gamma is the lower end"
     )
     return Evaluation(
         gamma=lower, gamma_upper=upper, performance_norm=performance.value,

@@ -6,6 +6,8 @@ import math
 import time
 from dataclasses import dataclass, field
 
+from .errors import InvalidOptionError
+
 __all__ = ["Deadline", "DeadlineExpired", "check_time_limit"]
 
 
@@ -47,10 +49,18 @@ class Deadline:
 
 
 def check_time_limit(time_limit: float | None) -> float | None:
-    """Validate a ``time_limit`` option (positive seconds or None)."""
+    """Validate a ``time_limit`` option (positive seconds or None).
+
+    Raises
+    ------
+    InvalidOptionError
+        For zero, a negative, non-finite or non-numeric value (a ``ValueError``).
+    """
     if time_limit is None:
         return None
     if isinstance(time_limit, bool) or not isinstance(time_limit, (int, float)) \
             or not math.isfinite(time_limit) or time_limit <= 0:
-        raise ValueError(f"time_limit must be a positive number of seconds or None, got {time_limit!r}")
+        raise InvalidOptionError(
+            f"time_limit must be a positive number of seconds or None, got {time_limit!r}; "
+            "give a finite number of seconds > 0 (e.g. time_limit=60), or None for no limit")
     return float(time_limit)

@@ -35,7 +35,9 @@ import warnings
 from types import MappingProxyType
 from typing import Any, Callable, Mapping
 
-from .errors import InfeasibleError, InvalidStructureError, SolverError, TimeLimitError
+from .errors import (InfeasibleError, InvalidArgumentError, InvalidOptionError, InvalidStructureError,
+                     QconvexError, SolverError, TimeLimitError, UnknownNameError, UnknownOptionError,
+                     did_you_mean)
 from .evaluation import evaluate
 from .limits import Deadline, check_time_limit
 from .problem import InnerLoopProblem, StackedProblem
@@ -47,8 +49,8 @@ from .routes.lmi import LmiRoute
 from .routes.socp import SocpRoute
 from .structure import Structure
 
-__all__ = ["design", "ROUTES", "available_methods", "route_class", "make_route", "run_route",
-           "register_designer", "Designer"]
+__all__ = ["design", "ROUTES", "available_methods", "canonical_method", "route_class", "make_route",
+           "run_route", "register_designer", "Designer"]
 
 #: A designer of a problem family: ``designer(problem, structure, method, **options)``.
 Designer = Callable[..., Any]
@@ -79,27 +81,51 @@ def available_methods() -> tuple[str, ...]:
     return tuple(ROUTES)
 
 
+def canonical_method(method: object) -> str:
+    """The name of a method as :data:`ROUTES` spells it (names are case-insensitive).
+
+    Parameters
+    ----------
+    method : str
+        A method name in any case, e.g. ``"SOCP"``.
+
+    Raises
+    ------
+    UnknownNameError
+        For a name no route has (a ``ValueError``), suggesting the nearest one.
+
+    Examples
+    --------
+    >>> canonical_method(" SOCP ")
+    'socp'
+    """
+    if isinstance(method, str) and method.strip().lower() in ROUTES:
+        return method.strip().lower()
+    raise UnknownNameError(
+        f"unknown method {method!r}{did_you_mean(method, ROUTES)}; choose one of "
+        f"{available_methods()} (names are case-insensitive)"
+    )
+
+
 def route_class(method: str) -> type[Route]:
     """The route of ``method`` (its class: options as fields, capabilities as attributes).
 
     Parameters
     ----------
     method : str
-        One of :func:`available_methods`.
+        One of :func:`available_methods` (case-insensitive).
 
     Raises
     ------
-    ValueError
-        For an unknown method.
+    UnknownNameError
+        For an unknown method (a ``ValueError``).
 
     Examples
     --------
     >>> route_class("socp").solves_closed_loop, route_class("hinf").needs_rational_weights
     (True, True)
     """
-    if method not in ROUTES:
-        raise ValueError(f"unknown method {method!r}; choose one of {available_methods()}")
-    return ROUTES[method]
+    return ROUTES[canonical_method(method)]
 
 
 def make_route(method: str, options: Mapping[str, object]) -> Route:
@@ -114,11 +140,15 @@ def make_route(method: str, options: Mapping[str, object]) -> Route:
 
     Raises
     ------
-    ValueError
-        For an unknown method.
-    TypeError
-        For an option the method does not take (the message lists the valid ones),
-        or an option given under both its old and its new name.
+    UnknownNameError
+        For an unknown method (a ``ValueError``).
+    UnknownOptionError
+        For an option the method does not take (a ``TypeError``; the message suggests
+        the nearest valid name, or lists them), or an option given under both its old
+        and its new name.
+    InvalidOptionError
+        For an option value the route rejects (a ``ValueError``), ``time_limit``
+        included.
 
     Warns
     -----
@@ -130,15 +160,24 @@ def make_route(method: str, options: Mapping[str, object]) -> Route:
     --------
     run_route : runs it under its time limit.
     """
-    route_type = route_class(method)
+    method = canonical_method(method)
+    route_type = ROUTES[method]
     options = _renamed(method, route_type, options)
     valid = [f.name for f in dataclasses.fields(route_type) if f.init]
     unknown = sorted(set(options) - set(valid))
     if unknown:
-        raise TypeError(
-            f"design(method={method!r}) got unknown option(s) {unknown}; valid options: {valid}"
+        hints = "".join(did_you_mean(name, valid) for name in unknown)
+        raise UnknownOptionError(
+            f"design(method={method!r}) got unknown option(s) {unknown}{hints}; valid options: {valid}"
         )
-    return route_type(**options)
+    try:
+        route = route_type(**options)
+        check_time_limit(getattr(route, "time_limit", None))
+    except QconvexError:
+        raise
+    except ValueError as error:  # a route's own check of its settings
+        raise InvalidOptionError(f"design(method={method!r}): {error}") from error
+    return route
 
 
 def _renamed(method: str, route_type: type[Route], options: Mapping[str, object]) -> Mapping[str, object]:
@@ -149,7 +188,7 @@ def _renamed(method: str, route_type: type[Route], options: Mapping[str, object]
     options = dict(options)
     for old, new in renamed.items():
         if new in options:
-            raise TypeError(f"design(method={method!r}) got both {old}= and {new}=; {old}= is the "
+            raise UnknownOptionError(f"design(method={method!r}) got both {old}= and {new}=; {old}= is the "
                             f"old name of {new}=, give {new}= only")
         warnings.warn(
             f"design(method={method!r}, {old}=...) is deprecated: the option is now {new}= "
@@ -216,23 +255,60 @@ def run_route(
     """
     deadline = Deadline(check_time_limit(getattr(route, "time_limit", None)))
     start = time.perf_counter()
+    caught: list[str] = []
     try:
-        outcome = route.solve(problem, structure, deadline)
+        with _SolverWarnings(caught):
+            outcome = route.solve(problem, structure, deadline)
     except (InfeasibleError, TimeLimitError, SolverError) as error:
         if error.statistics is None:
             error.statistics = SolverStatistics(
                 time.perf_counter() - start, 0, 0, error.status or next(
                     status for kind, status in _DEFAULT_STATUS.items() if isinstance(error, kind)),
-                str(error),
+                str(error), warnings=tuple(caught),
             )
         raise
     wall_time = time.perf_counter() - start
     _verify_structure(route, structure, outcome.filter)
     statistics = SolverStatistics(
         wall_time=wall_time, n_solves=outcome.n_solves, n_iterations=outcome.n_iterations,
-        status=outcome.status, message=outcome.message,
+        status=outcome.status, message=outcome.message, warnings=tuple(caught),
     )
     return outcome, statistics
+
+
+class _SolverWarnings:
+    """Collect the solvers' warnings of a route run into ``sink`` instead of the console.
+
+    A solver warning is a :class:`UserWarning` raised while a route runs: qconvex
+    itself raises none (its own warnings are DeprecationWarnings), so these are the
+    solvers' (cvxpy's "Solution may be inaccurate" on a solve the search cross-checks
+    anyway).  They are counted, once per text, into ``sink`` (and so into
+    :attr:`SolverStatistics.warnings`).  Every other warning is re-issued unchanged
+    after the run, so the caller's filters still decide what it sees (and a filter
+    that turns a warning into an error still raises inside the run).
+    """
+
+    def __init__(self, sink: list[str]) -> None:
+        self.sink = sink
+        self._context = warnings.catch_warnings(record=True)
+        self._records: list[warnings.WarningMessage] = []
+
+    def __enter__(self) -> "_SolverWarnings":
+        self._records = self._context.__enter__()
+        warnings.filterwarnings("always", category=UserWarning)
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self._context.__exit__(*exc_info)
+        counts: dict[str, int] = {}
+        for record in self._records:
+            if issubclass(record.category, UserWarning):
+                text = str(record.message).strip()
+                counts[text] = counts.get(text, 0) + 1
+            else:
+                warnings.warn_explicit(record.message, record.category, record.filename,
+                                       record.lineno, source=record.source)
+        self.sink.extend(text if count == 1 else f"{text} (x{count})" for text, count in counts.items())
 
 
 def design(
@@ -256,7 +332,7 @@ def design(
     structure : Structure
         Omega(n, k, q) of (2).
     method : str
-        One of :func:`available_methods`: ``"binomial"``, ``"butterworth"``,
+        One of :func:`available_methods` (case-insensitive): ``"binomial"``, ``"butterworth"``,
         ``"bessel"`` (classical filters tuned by bandwidth; they need n = k + q),
         ``"hinf"`` (the paper's H-infinity synthesis, full order unless
         ``reduce_order=True``; :class:`qconvex.routes.hinf.HinfRoute`).
@@ -283,8 +359,10 @@ def design(
     TimeLimitError
         If the time limit expired before the route found any verified candidate
         (carries the status and statistics).
-    TypeError, ValueError
-        For unknown methods or options.
+    UnknownNameError, UnknownOptionError, InvalidOptionError, InvalidArgumentError
+        For an unknown method (``ValueError``), an option it does not take
+        (``TypeError``), an option value it rejects (``ValueError``) or a problem or
+        structure of the wrong type (``TypeError``); every one a :class:`QconvexError`.
 
     See Also
     --------
@@ -300,15 +378,18 @@ def design(
     >>> result.gamma > 0 and result.q_filter.den[0][0].size == 3
     True
     """
+    method = canonical_method(method)
     designer = _designer(problem)
     if designer is None and not isinstance(problem, InnerLoopProblem):
-        raise TypeError(
+        raise InvalidArgumentError(
             f"problem must be an InnerLoopProblem, got {type(problem).__name__} (or a "
             "ClosedLoopProblem for the closed-loop problem (20), or a "
             "qconvex.sampled.SampledProblem for a discrete Q(z))"
         )
     if not isinstance(structure, Structure):
-        raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")
+        raise InvalidArgumentError(
+            f"structure must be a Structure, got {type(structure).__name__}: give "
+            "qconvex.Structure(order, relative_degree, internal_model_order)")
     if designer is not None:
         return designer(problem, structure, method, **options)
     route = make_route(method, options)

@@ -111,6 +111,10 @@ class SolverStatistics:
         How the search ended.
     message : str
         Details on the status.
+    warnings : tuple of str
+        Warnings the solvers issued during the search (e.g. cvxpy's "Solution may
+        be inaccurate" for a solve the search then discarded or cross-checked), each
+        once with its count; they are kept here instead of reaching the console.
     """
 
     wall_time: float
@@ -118,6 +122,7 @@ class SolverStatistics:
     n_iterations: int
     status: Status
     message: str = ""
+    warnings: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -249,6 +254,8 @@ class Design:
         rows += self.details.rows()
         if self.statistics.message:
             rows.append(("message", self.statistics.message))
+        for text in self.statistics.warnings:
+            rows.append(("solver warning", text))
         width = max(len(name) for name, _ in rows)
         return "\n".join(f"{name:<{width}}  {value}" for name, value in rows)
 
@@ -416,6 +423,7 @@ def design_from_dict(data: dict) -> Design:
     q_filter = control.tf(list(from_jsonable(q["numerator"])), list(from_jsonable(q["denominator"])))
     statistics = from_jsonable(data["statistics"])
     statistics["status"] = Status(statistics["status"])
+    statistics["warnings"] = tuple(statistics.get("warnings", ()))
     details = details_from_dict(data["details"])
     bracket = from_jsonable(data["bracket"])
     return Design(

@@ -20,6 +20,7 @@ from __future__ import annotations
 from types import MappingProxyType
 from typing import Callable, Mapping
 
+from ..errors import UnknownNameError, did_you_mean
 from .base import BenchmarkCase
 from .hdd_fpw import hdd_fpw
 from .hdd_nss import hdd_nss_v1, hdd_nss_v2
@@ -54,5 +55,6 @@ def load_case(name: str) -> BenchmarkCase:
         For an unknown name (the message lists the known ones).
     """
     if name not in _FACTORIES:
-        raise ValueError(f"unknown case {name!r}; choose one of {CASE_NAMES}")
+        raise UnknownNameError(f"unknown case {name!r}{did_you_mean(name, CASE_NAMES)}; "
+                               f"choose one of {CASE_NAMES}")
     return _FACTORIES[name]()

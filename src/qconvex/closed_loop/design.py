@@ -62,7 +62,7 @@ from typing import Any, Mapping
 import control
 
 from .. import pipeline
-from ..errors import InfeasibleError, InvalidWeightError
+from ..errors import InfeasibleError, InvalidOptionError, InvalidWeightError
 from ..qfilter import FilterCoefficients, as_filter_coefficients
 from ..results import Design, GammaBracket, RouteDetails, SolverStatistics, Status
 from ..structure import Structure
@@ -227,8 +227,8 @@ def design_closed_loop(
 
     Raises
     ------
-    ValueError
-        For an unknown formulation, ``formulation="direct"`` with a method other than
+    InvalidOptionError
+        (a ``ValueError``) For an unknown formulation, ``formulation="direct"`` with a method other than
         "socp", or ``weights`` given to the direct route.
     InvalidWeightError
         If the method needs rational weights (``"hinf"``, ``"lmi"``) and the derived
@@ -266,7 +266,7 @@ def design_closed_loop(
     if formulation is None:
         formulation = "direct" if route.solves_closed_loop else "sufficient"
     if formulation not in FORMULATIONS:
-        raise ValueError(
+        raise InvalidOptionError(
             f"formulation must be one of {FORMULATIONS} for a closed-loop problem, got "
             f"{formulation!r} (the SOCP's cone form is the option cone_form=; the direct "
             "route needs the 'stacked' one)"
@@ -275,12 +275,12 @@ def design_closed_loop(
         if not route.solves_closed_loop:
             direct = " or ".join(f"method={name!r}" for name, other in pipeline.ROUTES.items()
                                  if other.solves_closed_loop)
-            raise ValueError(
+            raise InvalidOptionError(
                 f"only {direct} solves (20) directly (both rows are affine in Q on a "
                 f"grid); method {method!r} goes through (29): use formulation='sufficient'"
             )
         if weights is not None:
-            raise ValueError("weights are for formulation='sufficient'; the direct route "
+            raise InvalidOptionError("weights are for formulation='sufficient'; the direct route "
                              "solves (20) without derived weights")
         return _design_direct(problem, structure, method, options)
     return _design_sufficient(problem, structure, method, weights, options)
@@ -291,7 +291,7 @@ def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str
     """(20) on its rows with the route (see "The direct route" in the module notes)."""
     route = pipeline.make_route(method, options)
     if getattr(route, "cone_form", "stacked") != "stacked":
-        raise ValueError("(20) is a stacked norm; the direct route uses the 'stacked' cone form")
+        raise InvalidOptionError("(20) is a stacked norm; the direct route uses the 'stacked' cone form")
     problem.check_structure(structure)
     outcome, statistics = pipeline.run_route(route, problem.rows, structure)
     evaluation = evaluate_closed_loop(problem, outcome.filter)
@@ -351,6 +351,7 @@ def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method:
         message="; ".join(part for part in (
             inner.statistics.message,
             f"weight derivation {derivation_time:.3g} s" if derivation_time else "") if part),
+        warnings=inner.statistics.warnings,
     )
     return ClosedLoopDesign(
         method=method, formulation="sufficient", structure=structure, q_filter=inner.q_filter,

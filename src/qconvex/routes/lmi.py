@@ -114,6 +114,20 @@ class LmiRoute(ConvexRouteOptions):
                 f"{search.message}; solve statuses {search.outcomes[-3:]})",
                 bracket=bracket, status=search.status,
             )
+        status, message, upper = search.status, search.message, search.upper
+        if status is Status.STALLED and fixed.status is Status.CONVERGED:
+            # The SOCP at the same poles converged on its grid: its gridded optimum
+            # bounds the fixed-pole optimum (a grid relaxes the continuous constraint)
+            # to the search tolerance (certified when its duals gave ``fixed.upper``).
+            # An LMI stalled within that tolerance of it stalled at the optimum itself.
+            bound = fixed.upper if fixed.upper is not None else fixed.gridded_gamma
+            if search.lower >= bound * (1.0 - self.tolerance):
+                status = Status.CONVERGED
+                message = (f"at the fixed-pole optimum: the SOCP at the same poles bounds it by "
+                           f"{bound:.6g} (tolerance {self.tolerance:g}); the LMI's solves "
+                           f"there were inaccurate ({message})")
+                if fixed.upper is not None:
+                    upper = fixed.upper if upper is None else min(upper, fixed.upper)
         final = apply_step(denominator, transform @ search.best, free_denominator=False)
         feasible = [g for g, t in zip(search.gammas, search.peaks) if t <= 1.0]
         claimed = max(feasible) if feasible else search.lower
@@ -121,7 +135,7 @@ class LmiRoute(ConvexRouteOptions):
             cone_form="lmi", pole_source=choice.source, family=choice.family,
             bandwidth=choice.bandwidth, poles=tuple(complex(p) for p in final.poles()),
             gridded_gamma=claimed, grid_size=0, base_grid_size=0, n_refinements=0,
-            certified=True, upper_bound=search.upper, gamma_path=choice.gamma_path,
+            certified=True, upper_bound=upper, gamma_path=choice.gamma_path,
             n_pole_updates=choice.n_updates, scan_bandwidths=choice.scan_bandwidths,
             scan_gammas=choice.scan_gammas,
             note=f"SOCP at the same poles: verified {fixed.verified_gamma:.6g}",
@@ -129,7 +143,7 @@ class LmiRoute(ConvexRouteOptions):
         )
         return RouteOutcome(
             filter=final.coefficients(), claimed_gamma=claimed,
-            upper_bound=choice.upper_bound(search.upper),
+            upper_bound=choice.upper_bound(upper),
             n_solves=choice.n_solves + search.n_solves, n_iterations=search.n_solves,
-            status=search.status, message=search.message, details=details,
+            status=status, message=message, details=details,
         )

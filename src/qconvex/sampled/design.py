@@ -41,8 +41,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InfeasibleError, InvalidStructureError
-from ..pipeline import ROUTES, make_route, register_designer, run_route
+from ..errors import (InfeasibleError, InvalidArgumentError, InvalidOptionError, InvalidStructureError,
+                      UnknownNameError)
+from ..pipeline import ROUTES, canonical_method, make_route, register_designer, run_route
 from ..results import GammaBracket, Status
 from ..structure import Structure
 from .delta import DeltaFilter
@@ -90,10 +91,10 @@ def _sampled_options(method: str, options: dict) -> dict:
     if method != "socp":
         return dict(options)
     if options.get("hinf_start", False):
-        raise ValueError("hinf_start=True is not available for a SampledProblem: the H-infinity "
+        raise InvalidOptionError("hinf_start=True is not available for a SampledProblem: the H-infinity "
                          "route designs continuous-time filters (its bound is not a bound on Q(z))")
     if isinstance(options.get("poles"), str) and options["poles"] == "hinf":
-        raise ValueError("poles='hinf' is not available for a SampledProblem: the H-infinity route "
+        raise InvalidOptionError("poles='hinf' is not available for a SampledProblem: the H-infinity route "
                          "designs continuous-time filters; use a family or delta-poles")
     return {**options, "hinf_start": False}
 
@@ -154,11 +155,12 @@ def design_sampled(
     (True, True, True)
     """
     if not isinstance(problem, SampledProblem):
-        raise TypeError(f"problem must be a SampledProblem, got {type(problem).__name__}")
+        raise InvalidArgumentError(f"problem must be a SampledProblem, got {type(problem).__name__}")
     if not isinstance(structure, Structure):
-        raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")
+        raise InvalidArgumentError(f"structure must be a Structure, got {type(structure).__name__}")
+    method = canonical_method(method)
     if method not in SAMPLED_METHODS:
-        raise ValueError(
+        raise UnknownNameError(
             f"method {method!r} designs continuous-time filters only; for a SampledProblem "
             f"choose one of {SAMPLED_METHODS}"
         )
