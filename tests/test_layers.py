@@ -14,7 +14,7 @@ The layers (README, "Layout"):
 
 ==  ================  ===================================================================
 L0  foundations       errors, limits, polynomial, realization, norms, formatting, jsonable,
-                      plotting, progress, magnitude_bounds/
+                      plotting, progress, workers, magnitude_bounds/
 L1  problem model     structure, qfilter, weights, families, problem, grids, domains, export
 L2  yardstick         evaluation, results, serialization
 L3  algorithms        hinf/, convex/
@@ -52,6 +52,7 @@ LAYERS: dict[str, int] = {
     "qconvex.jsonable": 0,
     "qconvex.plotting": 0,
     "qconvex.progress": 0,
+    "qconvex.workers": 0,
     "qconvex.magnitude_bounds": 0,
     # L1 the problem model: Omega(n, k, q), Q, weights, problem (29)
     "qconvex.structure": 1,

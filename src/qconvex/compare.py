@@ -48,10 +48,13 @@ from .closed_loop import (
     low_frequency_attenuation,
     simulate_step_disturbance,
 )
-from .errors import QconvexError
+from .errors import (InvalidOptionError, InvalidSpecError, QconvexError, UnknownNameError,
+                     did_you_mean)
 from .evaluation import evaluate
+from .progress import ProgressBar
 from .qfilter import as_filter_coefficients
 from .structure import Structure
+from .workers import stop_pool, worker_pool
 
 __all__ = ["Variant", "DEFAULT_VARIANTS", "ComparisonRow", "Comparison", "compare",
            "comparison_jobs", "run_comparison_job"]
@@ -129,9 +132,13 @@ class ComparisonRow:
     internal_model_order : int
         q.
     structure : str
-        The requested Omega(n, k, q).
+        The Omega(n, k, q) of the returned filter (the full-order hinf filter has
+        its own n).
+    requested_structure : str
+        The Omega(n, k, q) asked for.
     order : int or None
-        The order of the returned filter (differs from n for the full-order hinf).
+        The order of the returned filter (differs from the n asked for the
+        full-order hinf).
     gamma_29, robustness_norm : float or None
         Verified gamma of (29) on the case's weights and ||W_TD Q||_inf.
     gamma_20, robust_stability_norm : float or None
@@ -161,6 +168,7 @@ class ComparisonRow:
     label: str
     method: str
     structure: str
+    requested_structure: str = ""
     order: int | None = None
     gamma_29: float | None = None
     robustness_norm: float | None = None
@@ -201,16 +209,33 @@ def comparison_jobs(
 ) -> list[ComparisonJob]:
     """The designs of a comparison, in table order.
 
+    Every input is checked here, before any design runs (so that a bad value is one
+    error in the caller's process, not one per worker).
+
     Raises
     ------
-    ValueError
-        For an unknown case name or an empty variant list.
+    UnknownNameError
+        For an unknown case name (a ``ValueError``, with the nearest name).
+    InvalidSpecError
+        For an empty variant list or a negative order offset.
+    InvalidOptionError, UnknownOptionError
+        For a time limit or a variant option its method rejects.
     """
+    from .limits import check_time_limit
+    from .pipeline import make_route
+
     unknown = sorted(set(cases) - set(CASE_NAMES))
     if unknown:
-        raise ValueError(f"unknown case(s) {unknown}; choose from {CASE_NAMES}")
+        hint = did_you_mean(unknown[0], CASE_NAMES)
+        raise UnknownNameError(f"unknown case(s) {unknown}{hint}; choose from {CASE_NAMES}")
     if not variants:
-        raise ValueError("at least one variant is needed")
+        raise InvalidSpecError("at least one variant is needed")
+    if isinstance(order_offset, bool) or not isinstance(order_offset, int) or order_offset < 0:
+        raise InvalidOptionError(f"order_offset = {order_offset!r}: n - k - q of the fixed-order "
+                                 "methods must be an integer >= 0 (default 2)")
+    check_time_limit(time_limit)
+    for variant in variants:
+        make_route(variant.method, {**dict(variant.options), "time_limit": time_limit})
     orders = tuple(internal_model_orders or DEFAULT_INTERNAL_MODEL_ORDERS)
     jobs = []
     for case in cases:
@@ -229,7 +254,8 @@ def run_comparison_job(job: ComparisonJob) -> ComparisonRow:
     n = k + q + (0 if job.variant.classical else job.order_offset)
     structure = Structure(n, k, q)
     base = dict(case=job.case, internal_model_order=q, label=job.variant.label,
-                method=job.variant.method, structure=str(structure))
+                method=job.variant.method, structure=str(structure),
+                requested_structure=str(structure))
     inner = case.inner_loop_problem(q)
     closed = closed_loop_problem_of(job.case, q)
     options = dict(job.variant.options)
@@ -250,6 +276,7 @@ def run_comparison_job(job: ComparisonJob) -> ComparisonRow:
     if job.plant_family:
         report = check_plant_family(closed, q_filter, case.perturbed_plants, delay=case.delay)
         stable = f"{report.stable_count}/{len(report.checks)}"
+    base["structure"] = str(result.structure)
     return ComparisonRow(
         **base, order=coefficients.order,
         gamma_29=inner_evaluation.gamma, robustness_norm=inner_evaluation.robustness_norm,
@@ -263,31 +290,96 @@ def run_comparison_job(job: ComparisonJob) -> ComparisonRow:
     )
 
 
-_COLUMNS = (
-    ("method", lambda r: r.label, "{}"),
-    ("structure", lambda r: r.structure.replace("Omega", ""), "{}"),
-    ("order", lambda r: r.order, "{}"),
-    ("gamma (29)", lambda r: r.gamma_29, "{:.5g}"),
-    ("gamma (20)", lambda r: r.gamma_20, "{:.5g}"),
-    ("‖W_TD Q‖", lambda r: r.robustness_norm, "{:.4f}"),
-    ("‖W_T T‖", lambda r: r.robust_stability_norm, "{:.4f}"),
-    ("|S(jw_d)| dB", lambda r: r.sensitivity_db, "{:.1f}"),
-    ("|1-Q(jw_d)| dB", lambda r: r.observer_db, "{:.1f}"),
-    ("-3 dB bw [rad/s]", lambda r: r.bandwidth, "{:.4g}"),
-    ("‖1-Q‖", lambda r: r.sensitivity_peak, "{:.3f}"),
-    ("stable", lambda r: r.stable_plants, "{}"),
-    ("time [s]", lambda r: r.wall_time, "{:.2f}"),
-    ("solves", lambda r: r.n_solves, "{}"),
-    ("status", lambda r: r.status, "{}"),
+def _order_cell(row: ComparisonRow) -> str | None:
+    if row.order is None:
+        return None
+    asked = row.requested_structure or row.structure
+    if asked and asked != row.structure:
+        return f"{row.order} (asked {_order_of(asked)})"
+    return str(row.order)
+
+
+def _order_of(structure: str) -> str:
+    """n of a printed structure "Omega(n=5, k=2, q=1)"."""
+    return structure.split("n=", 1)[1].split(",", 1)[0] if "n=" in structure else "?"
+
+
+def _gamma_29_na(row: ComparisonRow) -> str | None:
+    if row.gamma_29 == 0.0 and row.robustness_norm is not None and row.robustness_norm >= 1.0:
+        return ("gamma (29) n/a: ||W_TD Q||_inf >= 1, the filter lies outside the feasible set of "
+                "(29), which gives it no gamma (a design of (20) is bound by W_T of (16), not by "
+                "the inner-loop W_TD; its ||W_TD Q|| is shown as measured)")
+    return None
+
+
+def _gamma_20_na(row: ComparisonRow) -> str | None:
+    if row.gamma_20 == 0.0 and row.robust_stability_norm is not None \
+            and row.robust_stability_norm >= 1.0:
+        return ("gamma (20) n/a: ||W_T T||_inf >= 1, the robust-stability condition (16) fails "
+                "for W_T, so (20) gives the filter no gamma")
+    return None
+
+
+#: The table's columns: (header, value of a row, format, why it does not apply or
+#: None).  The one place to add a column (or a kind of row: a getter returning None
+#: shows "-", a reason shows "n/a" with a footnote).
+_COLUMNS: tuple[tuple[str, Callable[[ComparisonRow], Any], str, Callable[[ComparisonRow], str | None]], ...] = (
+    ("method", lambda r: r.label, "{}", lambda r: None),
+    ("structure", lambda r: r.structure.replace("Omega", ""), "{}", lambda r: None),
+    ("order", _order_cell, "{}", lambda r: None),
+    ("gamma (29)", lambda r: r.gamma_29, "{:.5g}", _gamma_29_na),
+    ("gamma (20)", lambda r: r.gamma_20, "{:.5g}", _gamma_20_na),
+    ("‖W_TD Q‖", lambda r: r.robustness_norm, "{:.4f}", lambda r: None),
+    ("‖W_T T‖", lambda r: r.robust_stability_norm, "{:.4f}", lambda r: None),
+    ("|S(jw_d)| dB", lambda r: r.sensitivity_db, "{:.1f}", lambda r: None),
+    ("|1-Q(jw_d)| dB", lambda r: r.observer_db, "{:.1f}", lambda r: None),
+    ("-3 dB bw [rad/s]", lambda r: r.bandwidth, "{:.4g}", lambda r: None),
+    ("‖1-Q‖", lambda r: r.sensitivity_peak, "{:.3f}", lambda r: None),
+    ("stable", lambda r: r.stable_plants, "{}", lambda r: None),
+    ("time [s]", lambda r: r.wall_time, "{:.2f}", lambda r: None),
+    ("solves", lambda r: r.n_solves, "{}", lambda r: None),
+    ("status", lambda r: r.status, "{}", lambda r: None),
 )
+
+#: Footnote markers of a table.
+_MARKERS = "¹²³⁴⁵⁶⁷⁸⁹"
 
 
 def _cell(value: Any, form: str) -> str:
     if value is None or value == "":
         return "-"
+    if isinstance(value, str):
+        return value
     if isinstance(value, float) and not math.isfinite(value):
         return "inf" if value > 0 else "-inf"
     return form.format(value)
+
+
+def _figure(row: ComparisonRow, column: tuple) -> str:
+    """A row's cell of a column, "n/a" where the column does not apply."""
+    _, get, form, not_applicable = column
+    return "n/a" if not_applicable(row) else _cell(get(row), form)
+
+
+def _table(rows: Sequence[ComparisonRow], columns: Sequence[tuple]) -> list[str]:
+    """Markdown lines of one table with its footnotes (n/a cells)."""
+    notes: list[str] = []
+    lines = ["| " + " | ".join(column[0] for column in columns) + " |", "|" + "---|" * len(columns)]
+    for row in rows:
+        cells = []
+        for _, get, form, not_applicable in columns:
+            reason = not_applicable(row)
+            if reason is None:
+                cells.append(_cell(get(row), form))
+                continue
+            if reason not in notes:
+                notes.append(reason)
+            cells.append(f"n/a{_MARKERS[notes.index(reason) % len(_MARKERS)]}")
+        lines.append("| " + " | ".join(cells) + " |")
+    if notes:
+        lines.append("")
+        lines += [f"{_MARKERS[i % len(_MARKERS)]} {note}" for i, note in enumerate(notes)]
+    return lines
 
 
 @dataclass(frozen=True)
@@ -309,16 +401,13 @@ class Comparison:
         return [(case, q, rows) for (case, q), rows in groups.items()]
 
     def to_markdown(self) -> str:
-        """One Markdown table per (case, q); failed designs listed with their errors."""
+        """One Markdown table per (case, q), with footnotes for the figures that do not
+        apply to a row ("n/a"); failed designs listed with their errors."""
         columns = [c for c in _COLUMNS if c[0] != "stable" or any(r.stable_plants for r in self.rows)]
         parts = []
         for case, q, rows in self.groups():
             parts.append(f"### {case}, q = {q}\n")
-            parts.append("| " + " | ".join(name for name, _, _ in columns) + " |")
-            parts.append("|" + "---|" * len(columns))
-            for row in rows:
-                if row.succeeded:
-                    parts.append("| " + " | ".join(_cell(get(row), form) for _, get, form in columns) + " |")
+            parts += _table([row for row in rows if row.succeeded], columns)
             for row in rows:
                 if not row.succeeded:
                     parts.append(f"\n- {row.label} {row.structure}: {row.error}")
@@ -384,6 +473,7 @@ def compare(
     plant_family: bool = False,
     max_workers: int | None = None,
     progress: Callable[[str], None] | None = None,
+    progress_bar: bool | None = None,
 ) -> Comparison:
     """Run every variant on every case and q, in parallel, and collect the rows.
 
@@ -405,31 +495,49 @@ def compare(
         Worker processes (default: all cores; 1 runs in this process).
     progress : callable, optional
         Called with one line of text per finished design.
+    progress_bar : bool, optional
+        Draw a progress bar on stderr (default: only when stderr is a terminal).
 
     Returns
     -------
     Comparison
+
+    Raises
+    ------
+    UnknownNameError, InvalidSpecError, InvalidOptionError, UnknownOptionError
+        For a bad input (:func:`comparison_jobs`), before any design runs.
     """
     jobs = comparison_jobs(cases, internal_model_orders, variants, order_offset, time_limit, plant_family)
     workers = max_workers or os.cpu_count() or 1
     rows: dict[int, ComparisonRow] = {}
 
+    bar = ProgressBar(len(jobs), "compare", enabled=progress_bar)
+
     def report(job: ComparisonJob, row: ComparisonRow) -> None:
         rows[job.index] = row
+        bar.update(f"{job.case} q={job.internal_model_order} {job.variant.label}")
         if progress is not None:
-            figure = f"gamma(29) {row.gamma_29:.5g}, gamma(20) {row.gamma_20:.5g}" if row.succeeded \
-                else row.error.split(":")[0]
-            progress(f"[{len(rows)}/{len(jobs)}] {job.case} q={job.internal_model_order} "
-                     f"{job.variant.label}: {figure} ({row.wall_time:.1f} s)")
+            figure = (f"gamma(29) {_figure(row, _COLUMNS[3])}, gamma(20) {_figure(row, _COLUMNS[4])}"
+                      if row.succeeded else row.error.split(":")[0])
+            line = (f"[{len(rows)}/{len(jobs)}] {job.case} q={job.internal_model_order} "
+                    f"{job.variant.label}: {figure} ({row.wall_time:.1f} s)")
+            # print goes through the bar, so that lines and bar do not interleave
+            (bar.write if progress is print else progress)(line)
 
-    if workers == 1:
-        for job in jobs:
-            report(job, run_comparison_job(job))
-    else:
-        with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {pool.submit(run_comparison_job, job): job for job in jobs}
-            for future in concurrent.futures.as_completed(futures):
-                report(futures[future], future.result())
+    with bar:
+        if workers == 1:
+            for job in jobs:
+                report(job, run_comparison_job(job))
+        else:
+            pool = worker_pool(workers)
+            try:
+                futures = {pool.submit(run_comparison_job, job): job for job in jobs}
+                for future in concurrent.futures.as_completed(futures):
+                    report(futures[future], future.result())
+            except BaseException:
+                stop_pool(pool)
+                raise
+            pool.shutdown(wait=True)
     return Comparison(tuple(rows[index] for index in sorted(rows)))
 
 
@@ -444,12 +552,18 @@ def _colors(count: int) -> list:
 
 def plot_comparison(case_name: str, internal_model_order: int, rows: Sequence[ComparisonRow],
                     units: str = "rad/s"):
-    """Four panels for one case and q, every design overlaid.
+    """Four panels for one case and q, every design overlaid, the legend at the side.
 
-    |Q| against 1/|W_TD| (dashed); |1 - Q| against 1/(gamma* |W_C|) (dashed, gamma*
-    the best verified gamma of (29) among the designs); closed-loop |S| of (18)
-    against 1/|W_SD| and |T| of (13) against 1/|W_T| (dashed); the output after a
-    unit step input disturbance on the nominal loop, with the loop without DOB.
+    |Q| against 1/|W_TD|; |1 - Q| against 1/(gamma* |W_C|) (gamma* the best verified
+    gamma of (29) among the designs); closed-loop |S| of (18) against 1/|W_SD| and |T|
+    of (13) against 1/|W_T|; the output after a unit step input disturbance on the
+    nominal loop, with the loop without DOB.  Bounds are black dashed and drawn on
+    top of the designs (coinciding curves cannot hide them).  The frequency range is
+    fitted to the weights' corners and the filters' bandwidths
+    (:func:`qconvex.plotting.fitted_band`), the time window to the transients of the
+    designs (:func:`qconvex.plotting.transient_window`; ms when it is shorter than
+    0.1 s).  One legend for all panels, right of them: each design as
+    "label, Omega(n, k, q) of the returned filter".
 
     Returns
     -------
@@ -457,73 +571,92 @@ def plot_comparison(case_name: str, internal_model_order: int, rows: Sequence[Co
     """
     import control
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
 
+    from .plotting import BOUND_ZORDER, fitted_band, transient_window
 
     case = load_case(case_name)
     q = internal_model_order
     inner = case.inner_loop_problem(q)
     closed = closed_loop_problem_of(case_name, q)
-    low, high = inner.frequency_band(decades=1.5)
+    filters = [control.tf(list(row.numerator), list(row.denominator)) for row in rows]
+    coefficients_list = [as_filter_coefficients(f) for f in filters]
+    low, high = fitted_band(inner, [type("_", (), {"coefficients": c})() for c in coefficients_list])
+    low = min(low, closed.crossover_frequency() / 10 ** 0.5)
     omega = np.logspace(np.log10(low), np.log10(high), 1200)
     axis = omega / (2 * np.pi) if units == "Hz" else omega
     loop = closed.loop_gain(omega)
-    figure = Figure(figsize=(12.0, 11.0), layout="constrained")
+    figure = Figure(figsize=(14.0, 11.0), layout="constrained")
     panels = figure.subplot_mosaic([["q", "s"], ["cl", "t"], ["d", "d"]])
     ax_q, ax_s, ax_cl, ax_t, ax_d = (panels[key] for key in ("q", "s", "cl", "t", "d"))
     db = lambda values: 20 * np.log10(np.maximum(np.abs(values), 1e-300))
     best = max((row.gamma_29 for row in rows if row.gamma_29), default=None)
-    ax_q.semilogx(axis, -db(inner.robustness.response(omega)), "k--", lw=1.3, label="1/|W_TD| (bound on |Q|)")
+    bound = dict(color="k", ls="--", lw=1.6, zorder=BOUND_ZORDER)
+    ax_q.semilogx(axis, -db(inner.robustness.response(omega)), **bound)
     if best:
-        ax_s.semilogx(axis, -db(best * inner.performance.response(omega)), "k--", lw=1.3,
-                      label=f"1/(gamma* |W_C|), gamma* = {best:.4g}")
-    ax_cl.semilogx(axis, -db(case.sensitivity_weight(q)(1j * omega)), "k--", lw=1.3, label="1/|W_SD| (the (19) bound at gamma = 1)")
-    ax_t.semilogx(axis, -db(case.uncertainty_weight(1j * omega)), "k--", lw=1.3, label="1/|W_T| (bound on |T|)")
-    ax_cl.semilogx(axis, db(1.0 / (1.0 + loop)), "k:", lw=1.2, label="|S0| (no DOB)")
-    ax_t.semilogx(axis, db(loop / (1.0 + loop)), "k:", lw=1.2, label="|T0| (no DOB)")
+        ax_s.semilogx(axis, -db(best * inner.performance.response(omega)), **bound)
+    ax_cl.semilogx(axis, -db(case.sensitivity_weight(q)(1j * omega)), **bound)
+    ax_t.semilogx(axis, -db(case.uncertainty_weight(1j * omega)), **bound)
+    ax_cl.semilogx(axis, db(1.0 / (1.0 + loop)), "k:", lw=1.2)
+    ax_t.semilogx(axis, db(loop / (1.0 + loop)), "k:", lw=1.2)
     duration = STEP_PERIODS * 2 * np.pi / closed.crossover_frequency()
     baseline = simulate_step_disturbance(DobLoop(case.nominal_plant, case.controller, None), duration)
-    peaks = []
     colors = _colors(len(rows))
-    for index, row in enumerate(rows):
+    handles = []
+    responses = []
+    for index, (row, q_filter, coefficients) in enumerate(zip(rows, filters, coefficients_list)):
         color = colors[index]
-        q_filter = control.tf(list(row.numerator), list(row.denominator))
-        coefficients = as_filter_coefficients(q_filter)
-        label = f"{row.label} (n={row.order})"
+        label = f"{row.label}, {row.structure.replace('Omega', 'Ω')}"
         q_values = coefficients.response(omega)
         one_minus = coefficients.sensitivity_response(omega)
-        ax_q.semilogx(axis, db(q_values), color=color, lw=1.1, label=label)
-        ax_s.semilogx(axis, db(one_minus), color=color, lw=1.1, label=label)
-        ax_cl.semilogx(axis, db(one_minus / (1.0 + loop)), color=color, lw=1.1, label=label)
-        ax_t.semilogx(axis, db((loop + q_values) / (1.0 + loop)), color=color, lw=1.1, label=label)
+        ax_q.semilogx(axis, db(q_values), color=color, lw=1.1)
+        ax_s.semilogx(axis, db(one_minus), color=color, lw=1.1)
+        ax_cl.semilogx(axis, db(one_minus / (1.0 + loop)), color=color, lw=1.1)
+        ax_t.semilogx(axis, db((loop + q_values) / (1.0 + loop)), color=color, lw=1.1)
+        handles.append(Line2D([], [], color=color, lw=1.4, label=label))
         try:
             response = simulate_step_disturbance(
                 DobLoop(case.nominal_plant, case.controller, q_filter), duration)
         except QconvexError:
             continue  # an ill-conditioned interconnection: the frequency panels still show it
-        ax_d.plot(response.t, response.y, color=color, lw=1.1, label=label)
-        peaks.append(float(np.max(np.abs(response.y))))
-    extent = 1.3 * max(peaks) if peaks else float(np.max(np.abs(baseline.y)))
-    ax_d.plot(baseline.t, baseline.y, "k:", lw=1.2,
-              label=f"no DOB (peak {np.max(np.abs(baseline.y)):.3g}, may leave the axes)")
-    ax_d.set_ylim(-extent, extent)
-    ax_d.set_xlabel("time [s]")
-    ax_d.set_ylabel("output y after a unit step\ninput disturbance (nominal Pn)")
+        responses.append((color, response))
+    window = transient_window(baseline.t, [r.y for _, r in responses]) if responses else duration
+    scale, time_unit = (1e3, "ms") if window < 0.1 else (1.0, "s")
+    shown = [float(np.min(baseline.y[baseline.t <= window])), 0.0]
+    for color, response in responses:
+        keep = response.t <= window
+        ax_d.plot(response.t[keep] * scale, response.y[keep], color=color, lw=1.1)
+        shown += [float(np.min(response.y[keep])), float(np.max(response.y[keep]))]
+    keep = baseline.t <= window
+    ax_d.plot(baseline.t[keep] * scale, baseline.y[keep], "k:", lw=1.2)
+    if len(shown) == 2:  # no DOB response: the baseline sets the scale
+        shown.append(float(np.max(baseline.y[keep])))
+    low_y, high_y = min(shown[1:]), max(shown[1:])
+    pad = 0.15 * (high_y - low_y or 1.0)
+    ax_d.set_ylim(low_y - pad, high_y + pad)
+    ax_d.set_xlim(0.0, window * scale)
+    ax_d.set_xlabel(f"time t [{time_unit}]")
+    ax_d.set_ylabel("y / d₀  [plant output per unit\ninput disturbance, nominal Pn]")
     ax_d.grid(True, alpha=0.3)
-    ax_d.legend(fontsize=7, loc="upper right", ncol=2)
-    ax_q.set_ylabel("|Q| [dB]")
-    ax_s.set_ylabel("|1 - Q| [dB]")
-    ax_cl.set_ylabel("|S| = |1-Q| / |1+L| [dB]  (18)")
-    ax_t.set_ylabel("|T| = |L+Q| / |1+L| [dB]  (13)")
+    ax_q.set_ylabel("|Q(jω)| [dB]")
+    ax_s.set_ylabel("|1 − Q(jω)| [dB]")
+    ax_cl.set_ylabel("|S(jω)| = |1−Q| / |1+L| [dB]  (18)")
+    ax_t.set_ylabel("|T(jω)| = |L+Q| / |1+L| [dB]  (13)")
     for ax in (ax_q, ax_s, ax_cl, ax_t):
-        ax.set_xlabel(f"frequency [{units}]")
+        ax.set_xlabel(f"frequency ω [{units}]" if units == "rad/s" else f"frequency f [{units}]")
         ax.grid(True, which="both", alpha=0.3)
+        ax.set_xlim(axis[0], axis[-1])
     ax_q.set_ylim(-80, 20)
     ax_s.set_ylim(-120, 20)
     ax_cl.set_ylim(-160, 20)
     ax_t.set_ylim(-80, 20)
-    ax_q.legend(fontsize=7, loc="lower left")
-    for ax in (ax_s, ax_cl, ax_t):  # the methods' legend is in the |Q| panel
-        bounds = [line for line in ax.get_lines() if line.get_linestyle() in ("--", ":")]
-        ax.legend(handles=bounds, fontsize=7, loc="lower right")
+    styles = [
+        Line2D([], [], **{**bound, "zorder": 1}, label="black dashed: the bound of each panel\n"
+               "1/|W_TD|, 1/(γ*|W_C|)" + (f" (γ* = {best:.4g})" if best else "") + ",\n1/|W_SD|, 1/|W_T|"),
+        Line2D([], [], color="k", ls=":", lw=1.2, label=f"dotted: without DOB (|S0|, |T0|, y;\n"
+               f"peak y {np.max(np.abs(baseline.y)):.3g} may leave the axes)"),
+    ]
+    figure.legend(handles=handles + styles, loc="outside right upper", fontsize=8, frameon=False,
+                  title=f"{case_name}, q = {q}")
     figure.suptitle(f"{case.title}: q = {q}, methods compared (bounds dashed)")
     return figure

@@ -50,7 +50,7 @@ from .routes.socp import SocpRoute
 from .structure import Structure
 
 __all__ = ["design", "ROUTES", "available_methods", "canonical_method", "route_class", "make_route",
-           "run_route", "register_designer", "Designer"]
+           "run_route", "returned_structure", "register_designer", "Designer"]
 
 #: A designer of a problem family: ``designer(problem, structure, method, **options)``.
 Designer = Callable[..., Any]
@@ -403,12 +403,32 @@ def design(
             bracket=GammaBracket(0.0, outcome.upper_bound), status=Status.INFEASIBLE,
             statistics=statistics,
         )
+    returned = returned_structure(structure, coefficients)
     return Design(
-        method=method, structure=structure, q_filter=coefficients.to_transfer_function(),
+        method=method, structure=returned, q_filter=coefficients.to_transfer_function(),
         evaluation=evaluation, statistics=statistics,
         bracket=GammaBracket(evaluation.gamma, outcome.upper_bound),
         claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,
+        requested_structure=None if returned == structure else structure,
     )
+
+
+def returned_structure(structure: Structure, coefficients: Any) -> Structure:
+    """The structure a design reports: the requested one with n := the filter's order.
+
+    Only a route that does not honour n (the full-order H-infinity synthesis)
+    changes it; k and q are verified exactly by :func:`run_route`.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> str(returned_structure(Structure(5, 2, 1), SimpleNamespace(order=7)))
+    'Omega(n=7, k=2, q=1)'
+    """
+    order = coefficients.order
+    if order == structure.order:
+        return structure
+    return Structure(order, structure.relative_degree, structure.internal_model_order)
 
 
 def _verify_structure(route: Route, structure: Structure, coefficients) -> None:

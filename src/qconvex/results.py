@@ -170,7 +170,9 @@ class Design:
     method : str
         The route that produced it (``"binomial"``, ``"butterworth"``, ...).
     structure : Structure
-        The requested Omega(n, k, q).
+        The Omega(n, k, q) of the returned filter: the requested one, except for the
+        full-order H-infinity filter, whose n is its own order (7 for n = 5 asked on
+        a generalised plant of order 7).
     q_filter : control.TransferFunction
         Q = M / N with a_i = b_i exactly for i <= q and relative degree exactly k.
     evaluation : Evaluation
@@ -185,6 +187,8 @@ class Design:
         Route-specific information (bandwidth, grid size, gamma path, ...).
     problem : InnerLoopProblem
         The problem it was designed for.
+    requested_structure : Structure or None
+        The Omega(n, k, q) asked for, when it differs from ``structure`` (else None).
     """
 
     method: str
@@ -196,6 +200,7 @@ class Design:
     claimed_gamma: float | None
     details: RouteDetails
     problem: InnerLoopProblem = field(compare=False)
+    requested_structure: Structure | None = field(default=None, kw_only=True)
 
     @property
     def gamma(self) -> float:
@@ -240,9 +245,12 @@ class Design:
     def summary(self) -> str:
         """A short table: method, structure, verified gamma, norms, solver statistics."""
         claimed = "-" if self.claimed_gamma is None else f"{self.claimed_gamma:.6g}"
-        rows = [
-            ("method", self.method),
-            ("structure", str(self.structure)),
+        rows = [("method", self.method), ("structure", str(self.structure))]
+        if self.requested_structure is not None:
+            rows.append(("requested structure", f"{self.requested_structure} (n = "
+                         f"{self.requested_structure.order} not honoured: "
+                         f"the filter has order {self.structure.order})"))
+        rows += [
             ("gamma (verified)", f"{self.gamma:.6g}"),
             ("gamma (claimed by solver)", claimed),
             ("bracket", str(self.bracket)),
@@ -373,6 +381,8 @@ def design_to_dict(design: Design) -> dict:
         "version": FORMAT_VERSION,
         "method": design.method,
         "structure": to_jsonable(design.structure),
+        **({} if design.requested_structure is None else
+           {"requested_structure": to_jsonable(design.requested_structure)}),
         "q_filter": {
             "numerator": to_jsonable(np.asarray(transfer.num[0][0], dtype=float)),
             "denominator": to_jsonable(np.asarray(transfer.den[0][0], dtype=float)),
@@ -436,4 +446,6 @@ def design_from_dict(data: dict) -> Design:
         claimed_gamma=from_jsonable(data["claimed_gamma"]),
         details=details,
         problem=problem,
+        requested_structure=(Structure(**data["requested_structure"])
+                             if data.get("requested_structure") else None),
     )

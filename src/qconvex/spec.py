@@ -39,7 +39,7 @@ from typing import Any, Mapping
 import control
 
 from .cases import CASE_NAMES, load_case
-from .errors import InvalidSpecError, QconvexError
+from .errors import InvalidSpecError, QconvexError, did_you_mean
 from .problem import InnerLoopProblem
 from .structure import Structure
 from .weights import integral_weight, makeweight
@@ -135,7 +135,8 @@ def parse_problem(data: Mapping[str, Any], internal_model_order: int, path: str 
     if "case" in data:
         name = require(data, "case", str, path, f"one of {CASE_NAMES}")
         if name not in CASE_NAMES:
-            raise InvalidSpecError(f"field '{path}.case' = {name!r}: expected one of {CASE_NAMES}")
+            raise InvalidSpecError(f"field '{path}.case' = {name!r}{did_you_mean(name, CASE_NAMES)}: "
+                                   f"expected one of {CASE_NAMES}")
         return load_case(name).inner_loop_problem(internal_model_order)
     if "performance_weight" not in data or "robustness_weight" not in data:
         raise InvalidSpecError(
@@ -169,15 +170,18 @@ def design_spec_from_mapping(data: Mapping[str, Any]) -> DesignSpec:
     InvalidSpecError
         Naming the first malformed field and the expected form.
     """
-    from .pipeline import available_methods
+    from .pipeline import ROUTES, available_methods
 
     known = {"method", "structure", "problem", "options", "output"}
     unknown = sorted(set(data) - known)
     if unknown:
-        raise InvalidSpecError(f"unknown top-level field(s) {unknown}; expected {sorted(known)}")
+        hints = "".join(did_you_mean(name, known) for name in unknown)
+        raise InvalidSpecError(f"unknown top-level field(s) {unknown}{hints}; expected {sorted(known)}")
     method = require(data, "method", str, "", f"one of {available_methods()}")
-    if method not in available_methods():
-        raise InvalidSpecError(f"field 'method' = {method!r}: expected one of {available_methods()}")
+    if method.strip().lower() not in ROUTES:
+        raise InvalidSpecError(f"field 'method' = {method!r}{did_you_mean(method, ROUTES)}: "
+                               f"expected one of {available_methods()}")
+    method = method.strip().lower()
     structure = parse_structure(_table(data, "structure", ""))
     problem = parse_problem(_table(data, "problem", ""), structure.internal_model_order)
     options = dict(data.get("options", {}))

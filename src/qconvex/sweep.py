@@ -49,7 +49,6 @@ import itertools
 import json
 import math
 import os
-import signal
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -59,14 +58,13 @@ from .errors import InvalidSpecError, MissingDependencyError, QconvexError, did_
 from .progress import ProgressBar
 from .spec import read_toml, require
 from .structure import Structure
+from .workers import single_blas_thread, stop_pool, worker_pool
 
 __all__ = ["SweepSpec", "SweepJob", "SweepRow", "SweepTable", "SweepStore", "sweep", "sweep_jobs",
            "run_job", "sweep_spec_from_mapping", "load_sweep_spec", "FACTORY_Q_NAMES"]
 
 #: Parameter names through which a problem factory receives the row's q.
 FACTORY_Q_NAMES = ("q", "internal_model_order")
-#: BLAS threads per worker process (the designs are small dense problems).
-WORKER_BLAS_THREADS = 1
 #: Characters of an error message kept in the Markdown table's footnotes.
 ERROR_NOTE_LENGTH = 160
 #: Problem kinds as they appear in the table.
@@ -500,27 +498,9 @@ def run_job(job: SweepJob) -> SweepRow:
     )
 
 
-def _limit_worker_threads() -> None:
-    """Initializer of the local worker processes: BLAS on one thread, Ctrl-C to the parent.
-
-    The parent handles an interrupt (it stops the workers); a worker ignoring SIGINT
-    does not print a traceback of its own.
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover - threadpoolctl is a dependency
-        return
-    threadpool_limits(limits=WORKER_BLAS_THREADS)
-
-
 def run_job_limited(job: SweepJob) -> SweepRow:
     """:func:`run_job` with BLAS limited to one thread (for Dask workers)."""
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:  # pragma: no cover
-        return run_job(job)
-    with threadpool_limits(limits=WORKER_BLAS_THREADS):
+    with single_blas_thread():
         return run_job(job)
 
 
@@ -796,7 +776,7 @@ def sweep(
 
 
 def _run_local(jobs: Sequence[SweepJob], workers: int, finished: Callable[[SweepRow], None]) -> None:
-    pool = concurrent.futures.ProcessPoolExecutor(max_workers=workers, initializer=_limit_worker_threads)
+    pool = worker_pool(workers)
     try:
         futures = [pool.submit(run_job, job) for job in jobs]
         for future in concurrent.futures.as_completed(futures):
@@ -805,16 +785,6 @@ def _run_local(jobs: Sequence[SweepJob], workers: int, finished: Callable[[Sweep
         stop_pool(pool)
         raise
     pool.shutdown(wait=True)
-
-
-def stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
-    """Cancel a pool's pending jobs and end its workers now (after an interrupt)."""
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        if process.is_alive():
-            process.terminate()
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        process.join(timeout=5)
 
 
 def _run_dask(client: Any, jobs: Sequence[SweepJob], finished: Callable[[SweepRow], None]) -> None:

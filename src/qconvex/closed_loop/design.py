@@ -89,7 +89,8 @@ class ClosedLoopDesign:
         ``"direct"`` ((20) solved as it is) or ``"sufficient"`` (through (29) with
         derived weights).
     structure : Structure
-        The requested Omega(n, k, q).
+        The Omega(n, k, q) of the returned filter (that of ``inner_design``: the
+        full-order H-infinity filter has its own n).
     q_filter : control.TransferFunction
         Q = M / N with the exact structure.
     evaluation : ClosedLoopEvaluation
@@ -354,7 +355,7 @@ def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method:
         warnings=inner.statistics.warnings,
     )
     return ClosedLoopDesign(
-        method=method, formulation="sufficient", structure=structure, q_filter=inner.q_filter,
+        method=method, formulation="sufficient", structure=inner.structure, q_filter=inner.q_filter,
         evaluation=evaluation, statistics=statistics,
         bracket=GammaBracket(evaluation.gamma, None), claimed_gamma=None,
         details=inner.details, problem=problem, inner_design=inner, derived_weights=derived,
