@@ -268,4 +268,6 @@ def test_design_plot_smoke(designs) -> None:
     figure = designs["bessel", Structure(3, 1, 2)].plot()
     axes = figure.get_axes()
     assert len(axes) == 2
-    assert axes[0].get_ylabel() == "|Q| [dB]" and axes[1].get_ylabel() == "|1 - Q| [dB]"
+    assert axes[0].get_ylabel() == "|Q(jω)| [dB]" and axes[1].get_ylabel() == "|1 − Q(jω)| [dB]"
+    assert axes[1].get_xlabel() == "frequency ω [rad/s]"
+    assert figure.legends and not axes[0].get_legend()  # the legend is outside the axes

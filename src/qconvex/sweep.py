@@ -476,7 +476,7 @@ def run_job(job: SweepJob) -> SweepRow:
         result = design(problem, structure, method=job.method, time_limit=job.time_limit,
                         **dict(job.options))
     except Exception as error:  # noqa: BLE001 - a study never loses a run
-        status = getattr(getattr(error, "status", None), "value", "error")
+        status = getattr(getattr(error, "status", None), "value", None) or _error_status(error)
         statistics = getattr(error, "statistics", None)
         return SweepRow(**base, kind=kind, order=order if order is not None else -1,
                         relative_degree=k if k is not None else -1,
@@ -496,6 +496,17 @@ def run_job(job: SweepJob) -> SweepRow:
         n_solves=result.statistics.n_solves, wall_time=result.statistics.wall_time,
         warnings=len(result.statistics.warnings),
     )
+
+
+def _error_status(error: BaseException) -> str:
+    """The status of a row whose design raised ``error`` without a status of its own."""
+    from .errors import InfeasibleError, SolverError, TimeLimitError
+
+    for kind, status in ((InfeasibleError, "infeasible"), (TimeLimitError, "time_limit"),
+                         (SolverError, "solver_failed")):
+        if isinstance(error, kind):
+            return status
+    return "error"
 
 
 def run_job_limited(job: SweepJob) -> SweepRow:
@@ -621,7 +632,8 @@ class SweepTable:
         norm_label = {KIND_CLOSED: "‖W_T T‖"}.get(next(iter(kinds)), "‖W_TD Q‖") if len(kinds) == 1 \
             else "‖robust row‖ ¹"
         show_problem = len({row.problem for row in self.rows}) > 1 or len(kinds) > 1
-        header = ["#", *(["problem", "gamma of"] if show_problem else []), *self.parameter_names,
+        header = ["#", *(["problem"] if show_problem else []), *(["gamma of"] if len(kinds) > 1 else []),
+                  *self.parameter_names,
                   "method", "n", "k", "q", *self.option_names, "gamma", norm_label, "status", "time [s]"]
         notes: list[str] = []
         if len(kinds) > 1:
@@ -639,7 +651,8 @@ class SweepTable:
                 marker = f"e{len([n for n in notes if n.startswith('e')]) + 1}"
                 status, gamma, norm = f"failed [{marker}]", "n/a", "n/a"
                 notes.append(f"{marker} row {row.index}: {row.error[:ERROR_NOTE_LENGTH]}")
-            cells = [str(row.index), *([row.problem, row.kind] if show_problem else []),
+            cells = [str(row.index), *([row.problem] if show_problem else []),
+                     *([row.kind] if len(kinds) > 1 else []),
                      *(_value(parameters.get(n, "")) for n in self.parameter_names),
                      row.method, order, str(row.relative_degree), str(row.internal_model_order),
                      *(_value(options.get(n, "")) for n in self.option_names),
