@@ -525,3 +525,54 @@ def test_worker_processes_run_blas_on_one_thread():
     finally:
         pool.shutdown()
     assert threads and set(threads) == {1}
+
+
+INTERRUPTED_STUDY = '''
+import os, sys, time
+from qconvex import InnerLoopProblem, integral_weight, makeweight
+from qconvex.sweep import SweepSpec, sweep
+
+
+def slow(index, q):
+    if index >= 2 and os.environ.get("STUDY_SLOW"):
+        time.sleep(60)  # a design that would keep the workers busy long after Ctrl-C
+    return InnerLoopProblem(integral_weight(q, 10.0), makeweight(0.01, 100.0 + index, 4.0))
+
+
+if __name__ == "__main__":
+    spec = SweepSpec({"slow": slow}, ("binomial",), relative_degrees=(2,),
+                     parameters={"index": tuple(range(6))},
+                     options={"scan_points": (5,), "max_evaluations": (12,)})
+    table = sweep(spec, max_workers=2, store="study.jsonl")
+    print(f"rows {len(table.rows)} resumed {table.resumed}")
+'''
+
+
+def test_ctrl_c_stops_a_parallel_sweep_at_once_and_the_rerun_resumes(tmp_path):
+    import os
+    import signal
+    import subprocess
+    import time
+
+    script = tmp_path / "study.py"
+    script.write_text(INTERRUPTED_STUDY)
+    store = tmp_path / "study.jsonl"
+    env = {**os.environ, "STUDY_SLOW": "1"}
+    process = subprocess.Popen([sys.executable, str(script)], cwd=tmp_path, env=env,
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and (not store.exists() or len(store.read_text().splitlines()) < 2):
+        time.sleep(0.1)
+    assert store.exists() and len(store.read_text().splitlines()) == 2
+    time.sleep(0.5)  # the two workers are now in the slow designs
+    interrupted = time.monotonic()
+    process.send_signal(signal.SIGINT)
+    _, err = process.communicate(timeout=30)
+    assert time.monotonic() - interrupted < 15  # the workers were stopped, not waited for
+    assert process.returncode != 0 and "KeyboardInterrupt" in err
+    assert len(store.read_text().splitlines()) == 2
+    rerun = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                           timeout=120, env={k: v for k, v in os.environ.items() if k != "STUDY_SLOW"})
+    assert rerun.returncode == 0, rerun.stderr
+    assert "rows 6 resumed 2" in rerun.stdout
+    assert len(store.read_text().splitlines()) == 6

@@ -60,8 +60,8 @@ def worker_pool(max_workers: int) -> concurrent.futures.ProcessPoolExecutor:
 
 def stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
     """Cancel a pool's pending jobs and end its workers now (after an interrupt)."""
+    processes = list((getattr(pool, "_processes", None) or {}).values())  # shutdown forgets them
     pool.shutdown(wait=False, cancel_futures=True)
-    processes = list((getattr(pool, "_processes", None) or {}).values())
     for process in processes:
         if process.is_alive():
             process.terminate()
