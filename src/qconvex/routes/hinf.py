@@ -149,12 +149,16 @@ class HinfDetails(RouteDetails):
     def rows(self) -> list[tuple[str, str]]:
         """The summary rows, with what the reduction does (and does not) promise."""
         rows = super().rows()
-        if self.returned_order != self.full_order:
+        if self.returned_order < self.full_order:
             rows.append(("reduction", (
                 f"order {self.full_order} -> {self.returned_order}: the full-order filter is "
                 "truncated and its numerator refitted, which does not maximise gamma at the "
                 "new order, so gamma need not grow with n; method='socp' optimises the "
                 "filter at order n (its default poles start from this one)")))
+        elif self.returned_order > self.full_order:
+            rows.append(("reduction", (
+                f"order {self.full_order} -> {self.returned_order}: raised by cancelling "
+                "pole-zero pairs or a refitted numerator, never below the full-order gamma")))
         return rows
 
 
