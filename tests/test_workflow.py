@@ -576,3 +576,17 @@ def test_ctrl_c_stops_a_parallel_sweep_at_once_and_the_rerun_resumes(tmp_path):
     assert rerun.returncode == 0, rerun.stderr
     assert "rows 6 resumed 2" in rerun.stdout
     assert len(store.read_text().splitlines()) == 6
+
+
+#: The modules of the entry point and the tools: every error they raise on purpose is
+#: a QconvexError (the algorithms' internal checks are not reached with user input).
+ENTRY_MODULES = ("pipeline", "limits", "results", "plotting", "progress", "workers", "sweep", "compare",
+                 "spec", "cli", "cases/__init__", "closed_loop/design", "sampled/design")
+
+
+@pytest.mark.parametrize("module", ENTRY_MODULES)
+def test_the_entry_modules_raise_no_bare_builtin_error(module):
+    source = (Path(qconvex.__file__).parent / f"{module}.py").read_text(encoding="utf-8")
+    bare = [line.strip() for line in source.splitlines()
+            if line.strip().startswith(("raise ValueError(", "raise TypeError(", "raise RuntimeError("))]
+    assert bare == []

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any, ClassVar, Mapping
 import control
 import numpy as np
 
+from .errors import InvalidSpecError
 from .evaluation import Evaluation
 from .jsonable import from_jsonable, json_text, to_jsonable, weight_from_dict, weight_to_dict
 from .plotting import plot_designs
@@ -417,11 +418,11 @@ def design_from_dict(data: dict) -> Design:
 
     Raises
     ------
-    ValueError
-        If the dict is not a qconvex design of a known format version.
+    InvalidSpecError
+        If the dict is not a qconvex design of a known format version (a ``ValueError``).
     """
     if data.get("format") != "qconvex.design" or data.get("version") != FORMAT_VERSION:
-        raise ValueError(
+        raise InvalidSpecError(
             f"not a qconvex design (format={data.get('format')!r}, version={data.get('version')!r}); "
             f"expected format 'qconvex.design' version {FORMAT_VERSION}"
         )
