@@ -510,18 +510,18 @@ def test_a_progress_bar_goes_to_stderr(capsys):
     assert capsys.readouterr().err == ""
 
 
-def _blas_threads() -> list[int]:
+def _blas_threads(_: object = None) -> list[int]:
     from threadpoolctl import threadpool_info
 
     return [pool["num_threads"] for pool in threadpool_info() if pool.get("user_api") == "blas"]
 
 
 def test_worker_processes_run_blas_on_one_thread():
-    from qconvex.workers import worker_pool
+    from qconvex.workers import submit, worker_pool
 
     pool = worker_pool(1)
     try:
-        threads = pool.submit(_blas_threads).result(timeout=60)
+        threads = submit(pool, _blas_threads, None).result(timeout=60)
     finally:
         pool.shutdown()
     assert threads and set(threads) == {1}
@@ -590,3 +590,19 @@ def test_the_entry_modules_raise_no_bare_builtin_error(module):
     bare = [line.strip() for line in source.splitlines()
             if line.strip().startswith(("raise ValueError(", "raise TypeError(", "raise RuntimeError("))]
     assert bare == []
+
+
+def test_no_solver_warning_reaches_the_console_of_demo_or_compare(tmp_path, capfd):
+    """The LMI's inaccurate solves at the optimum make cvxpy warn: neither the demo (in
+    this process) nor compare (in a worker process) shows it.  The compare pool starts
+    after an LMI design in this process: a worker forked from it would hang on its LMI
+    solve (the workers come from a fork server instead)."""
+    assert main(["demo", "--output", str(tmp_path / "demo"), "--internal-model-orders", "0",
+                 "--methods", "lmi", "--quiet"]) == 0
+    out, err = capfd.readouterr()
+    assert "Warning" not in err and "inaccurate" not in err + out
+    assert "| lmi    | Omega(n=4, k=2, q=0) | 4     |" in out and "converged" in out
+    assert main(["compare", "--case", "two_inertia_joint", "--internal-model-orders", "0", "--methods",
+                 "lmi", "--output", str(tmp_path / "compare"), "--workers", "2", "--quiet"]) == 0
+    out, err = capfd.readouterr()
+    assert "Warning" not in err and "inaccurate" not in err + out

@@ -54,7 +54,7 @@ from .evaluation import evaluate
 from .progress import ProgressBar
 from .qfilter import as_filter_coefficients
 from .structure import Structure
-from .workers import stop_pool, worker_pool
+from .workers import stop_pool, submit, worker_pool
 
 __all__ = ["Variant", "DEFAULT_VARIANTS", "ComparisonRow", "Comparison", "compare",
            "comparison_jobs", "run_comparison_job"]
@@ -531,7 +531,7 @@ def compare(
         else:
             pool = worker_pool(workers)
             try:
-                futures = {pool.submit(run_comparison_job, job): job for job in jobs}
+                futures = {submit(pool, run_comparison_job, job): job for job in jobs}
                 for future in concurrent.futures.as_completed(futures):
                     report(futures[future], future.result())
             except BaseException:

@@ -58,7 +58,7 @@ from .errors import InvalidSpecError, MissingDependencyError, QconvexError, did_
 from .progress import ProgressBar
 from .spec import read_toml, require
 from .structure import Structure
-from .workers import single_blas_thread, stop_pool, worker_pool
+from .workers import single_blas_thread, stop_pool, submit, worker_pool
 
 __all__ = ["SweepSpec", "SweepJob", "SweepRow", "SweepTable", "SweepStore", "sweep", "sweep_jobs",
            "run_job", "sweep_spec_from_mapping", "load_sweep_spec", "FACTORY_Q_NAMES"]
@@ -791,7 +791,7 @@ def sweep(
 def _run_local(jobs: Sequence[SweepJob], workers: int, finished: Callable[[SweepRow], None]) -> None:
     pool = worker_pool(workers)
     try:
-        futures = [pool.submit(run_job, job) for job in jobs]
+        futures = [submit(pool, run_job, job) for job in jobs]
         for future in concurrent.futures.as_completed(futures):
             finished(future.result())
     except BaseException:

@@ -1,4 +1,12 @@
-"""Worker processes of sweeps and comparisons: one BLAS thread each, prompt stop.
+"""Worker processes of sweeps and comparisons: safe start, one BLAS thread each, prompt stop.
+
+Workers are started by a fork server (``multiprocessing`` "forkserver", with
+qconvex preloaded, so a worker starts in milliseconds), never forked from the
+caller: a process that has run an LMI design holds solver threads that a forked
+child inherits in a locked state (measured: a pool forked after one ``method="lmi"``
+design in the parent hung on its first LMI job in every run tried).  The jobs are sent
+with cloudpickle, so problem factories defined in a notebook or a script's
+``__main__`` reach the workers by value.
 
 The designs are small dense problems: a multi-threaded BLAS in each of several
 worker processes only makes them contend for the cores (measured with
@@ -14,11 +22,17 @@ from __future__ import annotations
 
 import concurrent.futures
 import contextlib
+import multiprocessing
 import signal
-from typing import Iterator
+from typing import Any, Callable, Iterator
 
-__all__ = ["WORKER_BLAS_THREADS", "limit_worker_threads", "single_blas_thread", "stop_pool",
-           "worker_pool"]
+__all__ = ["WORKER_BLAS_THREADS", "START_METHOD", "limit_worker_threads", "single_blas_thread",
+           "stop_pool", "worker_pool", "submit"]
+
+#: How worker processes start ("spawn" where there is no fork server).
+START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
+#: Modules the fork server imports once, so that every worker starts with them.
+PRELOAD = ["qconvex", "qconvex.sweep", "qconvex.compare"]
 
 #: BLAS threads per worker process.
 WORKER_BLAS_THREADS = 1
@@ -53,9 +67,29 @@ def single_blas_thread() -> Iterator[None]:
 
 
 def worker_pool(max_workers: int) -> concurrent.futures.ProcessPoolExecutor:
-    """A process pool whose workers run :func:`limit_worker_threads` first."""
-    return concurrent.futures.ProcessPoolExecutor(max_workers=max_workers,
+    """A process pool started by the fork server, whose workers run
+    :func:`limit_worker_threads` first; give it jobs with :func:`submit`."""
+    context = multiprocessing.get_context(START_METHOD)
+    if START_METHOD == "forkserver":
+        context.set_forkserver_preload(PRELOAD)
+    return concurrent.futures.ProcessPoolExecutor(max_workers=max_workers, mp_context=context,
                                                   initializer=limit_worker_threads)
+
+
+def submit(pool: concurrent.futures.ProcessPoolExecutor, function: Callable[[Any], Any],
+           argument: Any) -> concurrent.futures.Future:
+    """``pool.submit(function, argument)`` with both sent by cloudpickle (by value
+    when they are defined in ``__main__`` or a notebook)."""
+    import cloudpickle
+
+    return pool.submit(_call_pickled, cloudpickle.dumps((function, argument)))
+
+
+def _call_pickled(payload: bytes) -> Any:
+    import cloudpickle
+
+    function, argument = cloudpickle.loads(payload)
+    return function(argument)
 
 
 def stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
