@@ -606,3 +606,31 @@ def test_no_solver_warning_reaches_the_console_of_demo_or_compare(tmp_path, capf
                  "lmi", "--output", str(tmp_path / "compare"), "--workers", "2", "--quiet"]) == 0
     out, err = capfd.readouterr()
     assert "Warning" not in err and "inaccurate" not in err + out
+
+
+UNGUARDED_SCRIPT = """
+print("top level runs", flush=True)
+from qconvex import InnerLoopProblem, integral_weight, makeweight
+from qconvex.sweep import SweepSpec, sweep
+
+def joint(corner, q):
+    return InnerLoopProblem(integral_weight(q, 10.0), makeweight(0.01, corner, 4.0, order=2))
+
+table = sweep(SweepSpec({"joint": joint}, ("binomial",), relative_degrees=(2,),
+                        parameters={"corner": (100.0, 300.0)},
+                        options={"scan_points": (5,), "max_evaluations": (12,)}), max_workers=2)
+print("gammas", [round(row.gamma, 3) for row in table.rows])
+"""
+
+
+def test_a_script_without_a_main_guard_sweeps_in_parallel_and_runs_once(tmp_path):
+    import subprocess
+
+    script = tmp_path / "study.py"
+    script.write_text(UNGUARDED_SCRIPT)
+    result = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                            timeout=300)
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.count("top level runs") == 1  # the workers did not re-run the script
+    gammas = json.loads(result.stdout.split("gammas", 1)[1].strip())
+    assert len(gammas) == 2 and gammas[1] > gammas[0] > 0

@@ -6,7 +6,10 @@ caller: a process that has run an LMI design holds solver threads that a forked
 child inherits in a locked state (measured: a pool forked after one ``method="lmi"``
 design in the parent hung on its first LMI job in every run tried).  The jobs are sent
 with cloudpickle, so problem factories defined in a notebook or a script's
-``__main__`` reach the workers by value.
+``__main__`` reach the workers by value, and the workers do not re-run the caller's
+script (as multiprocessing's spawn and fork server otherwise do to rebuild
+``__main__``): a script needs no ``if __name__ == "__main__":`` guard, though one
+does no harm.
 
 The designs are small dense problems: a multi-threaded BLAS in each of several
 worker processes only makes them contend for the cores (measured with
@@ -24,6 +27,7 @@ import concurrent.futures
 import contextlib
 import multiprocessing
 import signal
+import sys
 from typing import Any, Callable, Iterator
 
 __all__ = ["WORKER_BLAS_THREADS", "START_METHOD", "limit_worker_threads", "single_blas_thread",
@@ -82,7 +86,27 @@ def submit(pool: concurrent.futures.ProcessPoolExecutor, function: Callable[[Any
     when they are defined in ``__main__`` or a notebook)."""
     import cloudpickle
 
-    return pool.submit(_call_pickled, cloudpickle.dumps((function, argument)))
+    payload = cloudpickle.dumps((function, argument))
+    with _main_not_rerun():  # a worker (and the fork server) may start here
+        return pool.submit(_call_pickled, payload)
+
+
+@contextlib.contextmanager
+def _main_not_rerun() -> Iterator[None]:
+    """Hide where ``__main__`` came from while processes start, so that they do not
+    import the caller's script again (the jobs need nothing from it: cloudpickle)."""
+    main = sys.modules.get("__main__")
+    if main is None:
+        yield
+        return
+    saved = {name: main.__dict__[name] for name in ("__file__", "__spec__") if name in main.__dict__}
+    main.__dict__.pop("__file__", None)
+    main.__dict__["__spec__"] = None
+    try:
+        yield
+    finally:
+        main.__dict__.pop("__spec__", None)
+        main.__dict__.update(saved)
 
 
 def _call_pickled(payload: bytes) -> Any:
