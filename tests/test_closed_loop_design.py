@@ -161,8 +161,8 @@ def test_classical_method_goes_through_29(problem):
 
 
 def test_formulation_and_option_errors(problem, derived):
-    with pytest.raises(ValueError, match=r"only method='socp' solves \(20\) directly .* method "
-                                         r"'binomial' goes through \(29\)"):
+    with pytest.raises(ValueError, match=r"only method='socp' or method='hinf' solves \(20\) directly "
+                                         r".* method 'binomial' goes through \(29\)"):
         design(problem, Structure(3, 2, 1), "binomial", formulation="direct")
     with pytest.raises(ValueError, match=r"formulation must be one of \('direct', 'sufficient'\) for a "
                                          r"closed-loop problem, got 'stacked'"):

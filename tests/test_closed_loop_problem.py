@@ -331,7 +331,13 @@ def test_rational_weights_satisfy_23_and_27_on_continuous_frequency(rational_wei
     perform = check_performance_weight(PN, C, integral_weight(1, 1.0), w_c, omega)
     assert robust.holds and robust.worst_ratio <= 1 / 1.1 * (1 + 1e-9)
     assert perform.holds and perform.worst_ratio <= 1 / 1.1 * (1 + 1e-9)
-    assert derived.performance_fit.integrators == 2
+    # W_SD S0 = (s + 200) / chi exactly: the fit follows its slopes (the integrators of
+    # W_SD cancel those of L, so none; a roll-off of 2) and lies on (1 + margin) |W_SD S0|
+    fit = derived.performance_fit
+    assert fit.integrators == 0 and fit.order == 3 and fit.excess == -2
+    exact = 1.1 * np.abs(np.polyval([1.0, 200.0], 1j * omega) / np.polyval(CHI, 1j * omega))
+    ratio = np.abs(w_c(1j * omega)) / exact
+    assert ratio.min() >= 1.0 - 1e-9 and ratio.max() <= 1.0 + 1e-3
     assert "certified on continuous frequency" in derived.description
 
 

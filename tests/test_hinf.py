@@ -272,7 +272,11 @@ def test_regularised_filter_on_a_regularised_weight():
     assert result.gamma >= (1.0 - 1e-3) * result.claimed_gamma
     exact = design(problem, Structure(3, 1, 1), method="hinf")
     assert exact.coefficients.internal_model_order >= 1
-    assert exact.gamma < result.gamma  # (10) changes the filter; the change is reported
+    # (10) changes the filter (here, W_C without exact integrators, after the synthesis
+    # gave W_C its integral factors); the change is reported
+    assert exact.coefficients.order != result.coefficients.order or not np.array_equal(
+        exact.coefficients.denominator, result.coefficients.denominator)
+    assert exact.details.internal_model_change == exact.gamma / exact.details.synthesis_gamma - 1.0
 
 
 def test_regularised_filter_against_exact_integrators_has_gamma_zero(joint):

@@ -230,12 +230,15 @@ def test_fitted_performance_weight_keeps_the_integrators_and_is_certified(joint)
 
 
 def test_improper_uncertainty_weight_needs_an_improper_robustness_weight():
-    """W_T = (s + 10)/100 grows like w: 1/E does too, so W_TD needs excess 1."""
+    """W_T = (s + 10)/100 grows like w: 1/E does too, so W_TD needs excess 1 (the default
+    takes it from the target's slope; an explicit excess 0 is refused)."""
     uncertainty = (S + 10) / 100
     with pytest.raises(InfeasibleError, match="use excess >= 1"):
-        robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, uncertainty, 1, points=FAST_POINTS)
-    fit = robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, uncertainty, 1, excess=1,
+        robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, uncertainty, 1, excess=0,
+                                     points=FAST_POINTS)
+    fit = robustness_weight_from_bound(INTEGRATOR_PLANT, GAIN_CONTROLLER, uncertainty, 1,
                                        points=FAST_POINTS)
+    assert fit.excess == 1
     assert fit.certified and len(fit.zeros) == 2 and len(fit.poles) == 1
     omega = np.logspace(-5, 7, 200_000)
     loop = KP / (1j * omega)

@@ -26,10 +26,19 @@ of the Riccati test, whose verdicts are trusted only outside noise; see
 the relaxed problem has D12 = 0 and no certified bound exists: ``upper`` then falls
 back to the synthesis problem's bound and ``upper_certified`` is False.
 
+Other problem families
+----------------------
+A problem family registers how its limit is designed (:func:`register_limit_family`):
+the closed-loop problem (20) (:mod:`qconvex.closed_loop`) asks the H-infinity route
+for ``formulation="direct"``, the full-order synthesis of (20) itself, a
+model-matching problem like (29); its ``upper`` bounds the gamma of (20) of every
+stable Q of relative degree >= k for the whole loop, so every route of that family,
+through (29) or not, is measured against it.
+
 References
 ----------
 .. [1] R. J. Song and Y. J. Nam, "Design Method of Disturbance Observer Guaranteeing
-   Closed Robust Stability", Section 1.
+   Closed Robust Stability", Sections 1 and 2.
 .. [2] K. Glover and J. C. Doyle, "State-space formulae for all stabilizing
    controllers that satisfy an H-infinity-norm bound and relations to risk
    sensitivity", Systems & Control Letters 11 (1988) 167-172.
@@ -37,7 +46,8 @@ References
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
 
 from .pipeline import design
 from .problem import InnerLoopProblem
@@ -45,7 +55,52 @@ from .results import Design, SolverStatistics
 from .structure import Structure
 from .weights import RationalWeight
 
-__all__ = ["HinfLimit", "hinf_limit"]
+__all__ = ["HinfLimit", "hinf_limit", "LimitFamily", "register_limit_family"]
+
+
+@dataclass(frozen=True)
+class LimitFamily:
+    """How :func:`hinf_limit` designs the limit of one problem family.
+
+    Attributes
+    ----------
+    default_internal_model_order : callable
+        problem -> q when the caller gives none.
+    design_options : mapping
+        Options added to the call of :func:`qconvex.design` (e.g. the closed-loop
+        ``formulation="direct"``).
+    equation : str
+        The paper's equation whose limit it is, for summaries.
+    """
+
+    default_internal_model_order: Callable[[Any], int]
+    design_options: Mapping[str, object] = field(default_factory=dict)
+    equation: str = "(29)"
+
+
+def _inner_loop_internal_model_order(problem: InnerLoopProblem) -> int:
+    """(Integrators of W_C) - 1, at least 0: q + 1 integral factors in W_C."""
+    performance = problem.performance
+    integrators = performance.integrators if isinstance(performance, RationalWeight) else 0
+    return max(integrators - 1, 0)
+
+
+_FAMILIES: dict[type, LimitFamily] = {InnerLoopProblem: LimitFamily(_inner_loop_internal_model_order)}
+
+
+def register_limit_family(problem_type: type, family: LimitFamily) -> None:
+    """Tell :func:`hinf_limit` how to design the limit of ``problem_type`` (families call this)."""
+    _FAMILIES[problem_type] = family
+
+
+def _family(problem: object) -> LimitFamily:
+    for problem_type in type(problem).__mro__:
+        if problem_type in _FAMILIES:
+            return _FAMILIES[problem_type]
+    raise TypeError(
+        f"hinf_limit takes an InnerLoopProblem or a registered problem family "
+        f"({', '.join(t.__name__ for t in _FAMILIES)}), got {type(problem).__name__}"
+    )
 
 
 @dataclass(frozen=True, repr=False)
@@ -69,10 +124,13 @@ class HinfLimit:
         k.
     internal_model_order : int
         q of the structure used (q + 1 = number of integrators of W_C, at least 0).
-    design : Design
-        The Design of the full-order Q.
+    design : Design or ClosedLoopDesign
+        The design of the full-order Q (a ClosedLoopDesign for a closed-loop problem,
+        whose gamma is that of (20)).
     statistics : SolverStatistics
         Time, Riccati tests, status of the search.
+    equation : str
+        The problem whose limit it is: "(29)", or "(20)" for a closed-loop problem.
     """
 
     gamma: float
@@ -81,8 +139,9 @@ class HinfLimit:
     claimed_gamma: float
     relative_degree: int
     internal_model_order: int
-    design: Design
+    design: Any
     statistics: SolverStatistics
+    equation: str = "(29)"
 
     @property
     def gap(self) -> float | None:
@@ -94,6 +153,7 @@ class HinfLimit:
     def summary(self) -> str:
         """A short table."""
         rows = [
+            ("limit of", self.equation),
             ("relative degree k, q", f"{self.relative_degree}, {self.internal_model_order}"),
             ("gamma (verified)", f"{self.gamma:.7g}"),
             ("gamma (Riccati claim)", f"{self.claimed_gamma:.7g}"),
@@ -116,7 +176,7 @@ class HinfLimit:
 
 
 def hinf_limit(
-    problem: InnerLoopProblem,
+    problem: object,
     relative_degree: int,
     internal_model_order: int | None = None,
     **options: object,
@@ -125,8 +185,10 @@ def hinf_limit(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
-        Rational weights W_C (q + 1 integrators, or none) and W_TD.
+    problem : InnerLoopProblem or ClosedLoopProblem
+        Rational weights W_C (q + 1 integrators, or none) and W_TD; or a closed-loop
+        problem (Pn, C, W_T, W_SD), whose limit is that of (20) itself (default q:
+        (integrators of W_SD) - 1, at least 0).
     relative_degree : int
         k >= 1.
     internal_model_order : int, optional
@@ -161,18 +223,17 @@ def hinf_limit(
     """
     if "reduce_order" in options:
         raise TypeError("hinf_limit returns the full-order filter; reduce_order is not an option")
-    performance = problem.performance
+    family = _family(problem)
     if internal_model_order is None:
-        integrators = performance.integrators if isinstance(performance, RationalWeight) else 0
-        internal_model_order = max(integrators - 1, 0)
+        internal_model_order = family.default_internal_model_order(problem)
     k, q = int(relative_degree), int(internal_model_order)
     structure = Structure(k + q, k, q)
-    result = design(problem, structure, method="hinf", **options)
+    result = design(problem, structure, method="hinf", **{**family.design_options, **options})
     details = result.details
     certified = getattr(details, "relaxed_upper", None)
     upper = certified if certified is not None else getattr(details, "riccati_upper", None)
     return HinfLimit(
         gamma=result.gamma, upper=upper, upper_certified=certified is not None,
         claimed_gamma=float(result.claimed_gamma), relative_degree=k, internal_model_order=q,
-        design=result, statistics=result.statistics,
+        design=result, statistics=result.statistics, equation=family.equation,
     )

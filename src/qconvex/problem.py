@@ -77,6 +77,28 @@ class StackedProblem:
         """c, the constant part of the robustness row W_B Q + c (None: c = 0)."""
         return None
 
+    def with_performance_weight(self, weight: Weight) -> "StackedProblem":
+        """The same problem with W_A replaced by ``weight``.
+
+        The H-infinity synthesis uses it to give W_A integral factors it lacks; a
+        subclass that supports it overrides this method.
+
+        Parameters
+        ----------
+        weight : Weight
+            The new W_A, validated (:func:`qconvex.weights.validate_weight`).
+
+        Returns
+        -------
+        StackedProblem
+
+        Raises
+        ------
+        NotImplementedError
+            For a stacked problem that cannot rebuild itself.
+        """
+        raise NotImplementedError(f"{type(self).__name__} cannot replace its performance weight")
+
     def _weights(self) -> tuple[Weight, ...]:
         offset = self.robustness_offset
         return (self.performance, self.robustness) + (() if offset is None else (offset,))
@@ -196,6 +218,21 @@ class InnerLoopProblem(StackedProblem):
         )
         object.__setattr__(self, "performance", performance)
         object.__setattr__(self, "robustness", robustness)
+
+    def with_performance_weight(self, weight: Weight) -> "InnerLoopProblem":
+        """Problem (29) with W_C replaced by ``weight``.
+
+        Parameters
+        ----------
+        weight : Weight
+            The new W_C (see :meth:`StackedProblem.with_performance_weight`).
+
+        Returns
+        -------
+        InnerLoopProblem
+        """
+        system = weight.system if not weight.is_frequency_data else self.performance_weight
+        return InnerLoopProblem(system, self.robustness_weight)
 
     def check_structure(self, structure: Structure) -> None:
         """Check that (29) is well posed for a structure, before any design.

@@ -77,10 +77,12 @@ __all__ = ["DerivedWeights", "ClosedLoopData", "derive_weights", "low_frequency_
 KINDS = ("rational", "data")
 #: Default relative margin of (23) and (27) (the weight-fitting module's).
 DEFAULT_MARGIN = weight_fitting.DEFAULT_MARGIN
-#: Default number of poles of the fitted W_TD.
+#: Number of poles of a W_TD fitted to frequency data when none is given (a rational
+#: problem's fits choose their orders and structure from the bounds themselves:
+#: :mod:`qconvex.closed_loop.weight_fitting.loop_weights`).
 DEFAULT_ROBUSTNESS_ORDER = 4
-#: Default number of poles of the fitted W_C besides its integrators (0: W_C = c W_SD
-#: for an integral W_SD, the paper's choice).
+#: Poles of a W_C fitted to frequency data besides its integrators when none is given
+#: (0: W_C = c W_SD for an integral W_SD, the paper's choice).
 DEFAULT_PERFORMANCE_ORDER = 0
 #: Default size of the grid of ``kind="data"`` weights for a rational problem.
 DEFAULT_DATA_POINTS = 1000
@@ -157,8 +159,10 @@ class DerivedWeights:
         if self.kind == "data":
             return (f"bound data on {self.frequencies.size} frequencies, margin {self.margin:g} "
                     "(holds at those frequencies)")
+        power = self.performance_fit.integrators
+        origin = (f"{power} integrators" if power >= 0 else f"{-power} zeros at s = 0")
         orders = (f"W_TD order {self.robustness_fit.order}, W_C order "
-                  f"{self.performance_fit.order} + {self.performance_fit.integrators} integrators")
+                  f"{self.performance_fit.order} + {origin}")
         scope = "certified on continuous frequency" if self.certified else "fit to data"
         return f"rational fits ({orders}), margin {self.margin:g}, {scope}"
 
@@ -174,9 +178,9 @@ def derive_weights(
     *,
     kind: str | None = None,
     margin: float = DEFAULT_MARGIN,
-    robustness_order: int = DEFAULT_ROBUSTNESS_ORDER,
-    robustness_excess: int = 0,
-    performance_order: int = DEFAULT_PERFORMANCE_ORDER,
+    robustness_order: int | None = None,
+    robustness_excess: int | None = None,
+    performance_order: int | None = None,
     performance_integrators: int | None = None,
     frequencies: ArrayLike | None = None,
     points: int | None = None,
@@ -194,9 +198,14 @@ def derive_weights(
         Relative margin of both inequalities.
     robustness_order, robustness_excess : int, optional
         Poles of the fitted W_TD, and numerator degree minus poles (an improper W_TD,
-        up to k, is allowed by (29)).
+        up to k, is allowed by (29)).  Default for a rational problem: the order the
+        fit chooses and the excess of 1/E at high frequency; for frequency data
+        ``DEFAULT_ROBUSTNESS_ORDER`` and 0.
     performance_order : int, optional
-        Poles of the fitted W_C besides its integrators.
+        Poles of the fitted W_C besides its integrators.  Default for a rational
+        problem: W_C follows the slopes of |W_SD S0| at both ends (integrators or
+        exact zeros at s = 0, roll-off) at the order the fit chooses; for frequency
+        data ``DEFAULT_PERFORMANCE_ORDER`` with the integrators of W_SD.
     performance_integrators : int, optional
         Exact integrators of a W_C fitted to data; default: those of W_SD when W_SD
         is rational (as for a rational problem, and as the H-infinity route needs:
@@ -270,7 +279,10 @@ def derive_weights(
                               time.perf_counter() - start)
     if problem.is_frequency_data:
         robustness_fit, performance_fit = _fit_data(
-            problem, margin, robustness_order, robustness_excess, performance_order,
+            problem, margin,
+            DEFAULT_ROBUSTNESS_ORDER if robustness_order is None else robustness_order,
+            0 if robustness_excess is None else robustness_excess,
+            DEFAULT_PERFORMANCE_ORDER if performance_order is None else performance_order,
             performance_integrators, frequencies, time_limit)
         certified = False
     else:

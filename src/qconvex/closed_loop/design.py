@@ -10,9 +10,16 @@
   inequality (22) nor the weights (23), (27).  The SOCP route (gamma search,
   continuous-frequency certificate, bandwidth search, pole updates) runs unchanged
   on the rows of :class:`qconvex.closed_loop.rows.ClosedLoopRows` (see "The direct
-  route" below).  The routes that can do this say so (``Route.solves_closed_loop``).
-* ``formulation="sufficient"`` (the only one of the other methods, e.g.
-  ``method="hinf"``): the paper's route.  W_TD and W_C satisfying (23) and (27) are
+  route" below).  ``method="hinf", formulation="direct"`` is the full-order
+  H-infinity synthesis of the same rows: (20) is a model-matching problem,
+  [gamma W_A; c] + [-gamma W_A; W_B] Q, for which the pseudo-plant synthesis of
+  :mod:`qconvex.hinf` applies unchanged with c as one more block of the generalised
+  plant.  Its certified bound is the limit of (20) over every stable Q of relative
+  degree >= k (:func:`qconvex.hinf_limit` on a closed-loop problem).  The routes that
+  can do this say so (``Route.solves_closed_loop``).
+* ``formulation="sufficient"`` (the default of the other methods, e.g.
+  ``method="hinf"``, and the only one of the classical filters and ``"lmi"``): the
+  paper's route.  W_TD and W_C satisfying (23) and (27) are
   derived (:func:`qconvex.closed_loop.derive_weights`: certified rational fits,
   or bound data for the gridded methods), problem (29) is designed with the
   method, and the result is evaluated on (20).
@@ -62,10 +69,12 @@ from typing import Any, Mapping
 import control
 
 from .. import pipeline
+from ..physical_limit import LimitFamily, register_limit_family
 from ..errors import InfeasibleError, InvalidWeightError
 from ..qfilter import FilterCoefficients, as_filter_coefficients
 from ..results import Design, GammaBracket, RouteDetails, SolverStatistics, Status
 from ..structure import Structure
+from ..weights import validate_weight
 from .derived_weights import DerivedWeights
 from .evaluation import ClosedLoopEvaluation, evaluate_closed_loop
 from .problem import ClosedLoopProblem
@@ -208,8 +217,10 @@ def design_closed_loop(
     method : str
         A method of :func:`qconvex.available_methods`.
     formulation : {"direct", "sufficient"}, optional
-        Default "direct" for ``method="socp"`` (the only direct method), "sufficient"
-        otherwise.
+        Default the route's ``closed_loop_formulation``: "direct" for ``method="socp"``,
+        "sufficient" for the others.  ``method="hinf"`` solves (20) directly too when
+        asked (``formulation="direct"``): the full-order H-infinity synthesis of the
+        model-matching problem (20), the limit of (20) for its relative degree.
     weights : DerivedWeights or mapping, optional
         For the sufficient route: derived weights already computed
         (:meth:`ClosedLoopProblem.derive_weights`), or the keyword arguments of
@@ -228,8 +239,9 @@ def design_closed_loop(
     Raises
     ------
     ValueError
-        For an unknown formulation, ``formulation="direct"`` with a method other than
-        "socp", or ``weights`` given to the direct route.
+        For an unknown formulation, ``formulation="direct"`` with a method that goes
+        through (29) only (the classical filters, "lmi"), or ``weights`` given to the
+        direct route.
     InvalidWeightError
         If the method needs rational weights (``"hinf"``, ``"lmi"``) and the derived
         weights are frequency data (the problem is frequency-response data: fit
@@ -264,7 +276,7 @@ def design_closed_loop(
     """
     route = pipeline.route_class(method)
     if formulation is None:
-        formulation = "direct" if route.solves_closed_loop else "sufficient"
+        formulation = route.closed_loop_formulation
     if formulation not in FORMULATIONS:
         raise ValueError(
             f"formulation must be one of {FORMULATIONS} for a closed-loop problem, got "
@@ -360,4 +372,13 @@ def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method:
     )
 
 
+def _limit_internal_model_order(problem: ClosedLoopProblem) -> int:
+    """(Integrators of W_SD) - 1, at least 0: W_SD of (19) carries q + 1 integral factors."""
+    sensitivity = validate_weight(problem.sensitivity_weight, "sensitivity_weight W_SD",
+                                  allow_integrators=True, allow_improper=False)
+    return max(getattr(sensitivity, "integrators", 0) - 1, 0)
+
+
 pipeline.register_designer(ClosedLoopProblem, design_closed_loop)
+register_limit_family(ClosedLoopProblem, LimitFamily(_limit_internal_model_order,
+                                                     {"formulation": "direct"}, "(20)"))

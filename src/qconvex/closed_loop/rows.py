@@ -52,6 +52,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -95,6 +96,23 @@ class ClosedLoopRows(StackedProblem):
     def robustness_offset(self) -> Weight:
         """c = W_T T0, the part of W_T T that does not depend on Q."""
         return self.offset
+
+    def with_performance_weight(self, weight: Weight) -> "ClosedLoopRows":
+        """The rows with W_A replaced by ``weight``.
+
+        The H-infinity synthesis adds integral factors to W_A = W_SD S0 when the zeros
+        of S0 at s = 0 (the integrators of L) cancel those of W_SD.
+
+        Parameters
+        ----------
+        weight : Weight
+            The new W_A.
+
+        Returns
+        -------
+        ClosedLoopRows
+        """
+        return dataclasses.replace(self, performance=weight)
 
     def __repr__(self) -> str:
         kind = "frequency data" if self.is_frequency_data else "rational"

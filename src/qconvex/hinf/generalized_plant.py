@@ -37,6 +37,12 @@ Numerical choices (measured in ``benchmarks/hinf_table.py`` and the tests):
   the filters were right down to lambda = 1e-7 times the lowest corner frequency.
   (On the earlier, delay-free model the pencil balancing alone gave the right
   verdicts but filters with a complex gain for q >= 1.)
+* a stacked problem with a constant part c in the robustness row, W_B Q + c (the
+  closed-loop problem (20): c = W_T T0, see :mod:`qconvex.problem`), gets c as one
+  more block driven by w: the second output is W_B P~ u + c w, so D11 = [gamma
+  W_A(inf); c(inf); 0] and the states of c follow those of W_A.  Everything else,
+  the Riccati test, the candidates and the certified bound, is unchanged: (20) is a
+  model-matching problem like (29);
 * D12 = [0; (W_TD P~)(inf); eps] must have full rank (SLICOT's assumption (A2)).
   When W_TD P~ is strictly proper a control-effort row eps u is added: it is the
   weight eps |P~^-1| on |Q| (since u = Y w = (Q / P~) w), negligible below its
@@ -59,7 +65,7 @@ import slycot
 from numpy.typing import NDArray
 
 from ..errors import InvalidStructureError, InvalidWeightError, SolverError
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..realization import Realization, stack_outputs, zpk_cascade
 from ..weights import RationalWeight
 from .pseudo_plant import PseudoPlant
@@ -113,7 +119,8 @@ class GeneralizedPlant:
         Row of W_C,lambda (w - P~ u) for gamma = 1: output matrix (1, n) and
         feedthrough (1, 2) from [w, u].
     c_other, d_other : ndarray
-        Rows W_TD P~ u and eps u: output matrix (r, n) and feedthrough from u (r, 1).
+        Rows W_TD P~ u (+ c w) and eps u: output matrix (r, n) and feedthrough from
+        u (r, 1).
     cv : ndarray
         Output matrix of v = P~ u.
     dv : float
@@ -126,6 +133,8 @@ class GeneralizedPlant:
         eps of the control-effort row (0: no such row).
     pseudo_plant : PseudoPlant
         P~.
+    offset_feedthrough : float
+        c(inf), the feedthrough from w to the robustness row (0 without an offset c).
     """
 
     a: NDArray[np.float64]
@@ -141,6 +150,7 @@ class GeneralizedPlant:
     regularisation: float | None
     control_effort: float
     pseudo_plant: PseudoPlant = field(repr=False)
+    offset_feedthrough: float = 0.0
 
     @property
     def n_states(self) -> int:
@@ -158,6 +168,7 @@ class GeneralizedPlant:
         """
         c1 = np.vstack([gamma * self.c_performance, self.c_other])
         d11 = np.concatenate([[gamma * self.d_performance[0, 0]], np.zeros(self.c_other.shape[0])])
+        d11[1] = self.offset_feedthrough
         d12 = np.concatenate([[gamma * self.d_performance[0, 1]], self.d_other[:, 0]])
         a, b1, b2, cv = self.a, self.b1, self.b2, self.cv
         n = self.n_states
@@ -173,8 +184,11 @@ class GeneralizedPlant:
         )
 
 
-def rational_weights(problem: InnerLoopProblem) -> tuple[RationalWeight, RationalWeight]:
+def rational_weights(problem: StackedProblem) -> tuple[RationalWeight, RationalWeight]:
     """The two weights, checked to be rational (the H-infinity route needs states).
+
+    The offset c of the robustness row, when the problem has one, is checked too
+    (:func:`rational_offset`).
 
     Raises
     ------
@@ -182,7 +196,11 @@ def rational_weights(problem: InnerLoopProblem) -> tuple[RationalWeight, Rationa
         If a weight is frequency-response data.
     """
     performance, robustness = problem.performance, problem.robustness
-    for weight, name in ((performance, "W_C"), (robustness, "W_TD")):
+    offset = problem.robustness_offset
+    named = [(performance, problem.WEIGHT_LABELS[0]), (robustness, problem.WEIGHT_LABELS[1])]
+    if offset is not None:
+        named.append((offset, "the constant part of the robustness row"))
+    for weight, name in named:
         if weight.is_frequency_data:
             raise InvalidWeightError(
                 f"method 'hinf' needs rational weights, but {name} is frequency-response "
@@ -220,17 +238,18 @@ def _minimal(system: Realization) -> Realization:
 
 
 def build_generalized_plant(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     pseudo_plant: PseudoPlant,
     frequency_scale: float,
     regularisation: float | None,
     control_effort: float,
+    control_weights: tuple[RationalWeight, RationalWeight] | None = None,
 ) -> GeneralizedPlant:
     """Assemble the generalised plant of (6) (Youla form, see the module notes).
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
         Rational weights W_C (integrators allowed) and W_TD (improper by e allowed).
     pseudo_plant : PseudoPlant
         P~ with rel(P~) >= e, so that W_TD P~ is proper.
@@ -240,6 +259,11 @@ def build_generalized_plant(
         lambda > 0 of (8); required when W_C has integrators.
     control_effort : float
         eps >= 0 of the control-effort row (0 omits the row).
+    control_weights : (RationalWeight, RationalWeight), optional
+        W_A and W_B on the path of u only, with W_A on that of w unchanged:
+        rows gamma (W_A w - W_A' P~ u) and W_B' P~ u + c w.  Used for a relaxation that
+        moves a zero at s = 0 common to W_A and W_B (see
+        :func:`qconvex.hinf.synthesis.setup_synthesis`); default: W_A and W_B.
 
     Returns
     -------
@@ -271,14 +295,20 @@ def build_generalized_plant(
             f"lambda > 0 as in (8), got {regularisation!r}"
         )
     lam = float(regularisation) if integrators else 0.0
+    control_performance, control_robustness = control_weights or (performance, robustness)
     plant_block = pseudo_plant.realization(w0)
-    robust_block = _weight_realization(robustness, w0, pseudo_plant.poles, pseudo_plant.zeros,
-                                       pseudo_plant.gain)
+    robust_block = _weight_realization(control_robustness, w0, pseudo_plant.poles,
+                                       pseudo_plant.zeros, pseudo_plant.gain)
     joint = _minimal(stack_outputs([plant_block, robust_block]))
-    weight_block = _weight_realization(performance, w0, np.full(integrators, -lam, dtype=complex),
-                                       np.zeros(0, dtype=complex), 1.0)
-    nj, nc = joint.n_states, weight_block.n_states
-    n = nj + nc
+    weight_block = _regularised_realization(performance, w0, lam)
+    # with a separate W_A' on the path of u, W_A is driven by w alone
+    split = control_weights is not None
+    control_block = _regularised_realization(control_performance, w0, lam) if split \
+        else zpk_cascade(np.zeros(0, dtype=complex), np.zeros(0, dtype=complex), 0.0)
+    offset_block = _offset_realization(problem, w0)
+    nj, nc, nu, no = (joint.n_states, weight_block.n_states, control_block.n_states,
+                      offset_block.n_states)
+    n = nj + nc + nu + no
     if n == 0:
         raise SolverError(
             "the generalised plant has no state (constant weights and P~ = 1): problem (29) "
@@ -286,19 +316,33 @@ def build_generalized_plant(
         )
     cp, dp = joint.c[0:1], float(joint.d[0, 0])
     ct, dt = joint.c[1:2], float(joint.d[1, 0])
+    weights, controls = slice(nj, nj + nc), slice(nj + nc, nj + nc + nu)
+    offsets = slice(nj + nc + nu, n)
     a = np.zeros((n, n))
     a[:nj, :nj] = joint.a
-    a[nj:, nj:] = weight_block.a
-    a[nj:, :nj] = -weight_block.b @ cp
+    a[weights, weights] = weight_block.a
+    a[controls, controls] = control_block.a
+    a[offsets, offsets] = offset_block.a
     b1 = np.zeros((n, 1))
-    b1[nj:] = weight_block.b
+    b1[weights] = weight_block.b
+    b1[offsets] = offset_block.b
     b2 = np.zeros((n, 1))
     b2[:nj] = joint.b
-    b2[nj:] = -weight_block.b * dp
     dc = float(weight_block.d[0, 0])
-    c_performance = np.hstack([-dc * cp, weight_block.c])
-    d_performance = np.array([[dc, -dc * dp]])
-    rows = [np.hstack([ct, np.zeros((1, nc))])]
+    if split:
+        # gamma (W_A w - W_A' v), v = P~ u = cp x + dp u drives W_A'
+        a[controls, :nj] = control_block.b @ cp
+        b2[controls] = control_block.b * dp
+        du = float(control_block.d[0, 0])
+        c_performance = np.hstack([-du * cp, weight_block.c, -control_block.c, np.zeros((1, no))])
+        d_performance = np.array([[dc, -du * dp]])
+    else:
+        # gamma W_A (w - v): one block driven by the pseudo error
+        a[weights, :nj] = -weight_block.b @ cp
+        b2[weights] = -weight_block.b * dp
+        c_performance = np.hstack([-dc * cp, weight_block.c, np.zeros((1, no))])
+        d_performance = np.array([[dc, -dc * dp]])
+    rows = [np.hstack([ct, np.zeros((1, nc + nu)), offset_block.c])]
     feedthrough = [dt]
     if control_effort > 0.0:
         rows.append(np.zeros((1, n)))
@@ -312,7 +356,34 @@ def build_generalized_plant(
     return GeneralizedPlant(
         a=a, b1=b1, b2=b2, c_performance=c_performance, d_performance=d_performance,
         c_other=np.vstack(rows), d_other=np.array(feedthrough).reshape(-1, 1),
-        cv=np.hstack([cp, np.zeros((1, nc))]), dv=dp, frequency_scale=w0,
+        cv=np.hstack([cp, np.zeros((1, nc + nu + no))]), dv=dp, frequency_scale=w0,
         regularisation=lam if integrators else None, control_effort=float(control_effort),
-        pseudo_plant=pseudo_plant,
+        pseudo_plant=pseudo_plant, offset_feedthrough=float(offset_block.d[0, 0]),
     )
+
+
+def _regularised_realization(weight: RationalWeight, w0: float, lam: float) -> Realization:
+    """Cascade realisation in s' of a weight whose integrators 1/s become 1/(s + lambda) (8)."""
+    return _weight_realization(weight, w0, np.full(weight.integrators, -lam, dtype=complex),
+                               np.zeros(0, dtype=complex), 1.0)
+
+
+def _offset_realization(problem: StackedProblem, w0: float) -> Realization:
+    """Cascade realisation in s' of the robustness row's constant part c (empty without one).
+
+    Raises
+    ------
+    InvalidWeightError
+        If c is not stable and proper (the closed-loop rows' c = W_T T0 is, when the
+        outer loop is stable and W_T proper).
+    """
+    offset = problem.robustness_offset
+    if offset is None:
+        return zpk_cascade(np.zeros(0, dtype=complex), np.zeros(0, dtype=complex), 0.0)
+    if offset.integrators or offset.excess > 0:
+        raise InvalidWeightError(
+            f"the constant part c of the robustness row must be stable and proper for the "
+            f"H-infinity route (it has {offset.integrators} integrator(s) and grows like "
+            f"s^{max(offset.excess, 0)}); use a proper W_T"
+        )
+    return _weight_realization(offset, w0, np.zeros(0, dtype=complex), np.zeros(0, dtype=complex), 1.0)

@@ -69,7 +69,7 @@ from ..evaluation import candidate_gamma, gridded_gamma
 from ..families import family_denominator
 from ..grids import frequency_grid
 from ..limits import Deadline, DeadlineExpired
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..qfilter import FilterCoefficients, make_q_filter
 from ..structure import Structure
 from .internal_model import CandidateError
@@ -165,7 +165,7 @@ def _scaled_poles(denominator: NDArray, factor: float) -> NDArray:
     return denominator * factor ** (n - np.arange(n + 1))
 
 
-def fit_numerator(problem: InnerLoopProblem, denominator: NDArray, structure: Structure,
+def fit_numerator(problem: StackedProblem, denominator: NDArray, structure: Structure,
                   w0: float, weight_gamma: float, omega: NDArray) -> FilterCoefficients:
     """Lawson minimax fit of b_{q+1}..b_m for a fixed N_r (see the module notes).
 
@@ -191,7 +191,9 @@ def fit_numerator(problem: InnerLoopProblem, denominator: NDArray, structure: St
     wtd = problem.robustness.response(omega)
     fixed_m = sum(denominator[i] * x**i for i in range(q + 1))
     fixed_s = sum(denominator[i] * x ** (i - q - 1) for i in range(q + 1, n + 1))
-    constant = np.concatenate([wc_lifted * fixed_s / n_r, wtd * fixed_m / n_r])
+    offset = problem.robustness_offset
+    row_offset = offset.response(omega) if offset is not None else 0.0   # c of W_B Q + c
+    constant = np.concatenate([wc_lifted * fixed_s / n_r, wtd * fixed_m / n_r + row_offset])
     beta = np.zeros(len(free))
     if free:
         columns = np.vstack([
@@ -219,7 +221,7 @@ def fit_numerator(problem: InnerLoopProblem, denominator: NDArray, structure: St
     return make_q_filter(den_s / den_s[0], free_s / den_s[0], structure)
 
 
-def _refine(problem: InnerLoopProblem, top: tuple, bases: dict, structure: Structure, w0: float,
+def _refine(problem: StackedProblem, top: tuple, bases: dict, structure: Structure, w0: float,
             omega: NDArray, scales: NDArray, deadline: Deadline | None) -> tuple | None:
     """Bounded Brent search on log(alpha) around the best scan point (verified gamma)."""
     _, pole_set, alpha, weight, _ = top
@@ -248,13 +250,13 @@ def _refine(problem: InnerLoopProblem, top: tuple, bases: dict, structure: Struc
     return max(found, key=lambda item: item[0]) if found else None
 
 
-def reduce_filter(problem: InnerLoopProblem, full: FilterCoefficients, full_gamma: float,
+def reduce_filter(problem: StackedProblem, full: FilterCoefficients, full_gamma: float,
                   structure: Structure, deadline: Deadline | None = None) -> ReducedFilter:
     """Reduce the full-order Q to Omega(n, k, q) (see the module docstring).
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
     full : FilterCoefficients
         The verified full-order filter (order > n).
     full_gamma : float
@@ -318,13 +320,13 @@ def reduce_filter(problem: InnerLoopProblem, full: FilterCoefficients, full_gamm
     return best
 
 
-def raise_order(problem: InnerLoopProblem, full: FilterCoefficients, full_gamma: float,
+def raise_order(problem: StackedProblem, full: FilterCoefficients, full_gamma: float,
                 structure: Structure, deadline: Deadline | None = None) -> ReducedFilter:
     """A filter of the larger order n from the full-order Q (see the module docstring).
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
     full : FilterCoefficients
         The verified full-order filter (order n_f < n).
     full_gamma : float

@@ -23,7 +23,8 @@ X explicitly loses all accuracy.  Here X is never formed:
   relative to its norm, is the test's ``margin``: it is continuous in gamma and
   crosses zero linearly at the optimum (measured), so the verdict is reliable down
   to a margin of :data:`RICCATI_NOISE`.
-* A margin inside the noise band has two causes, told apart by cond(U1).  Near the
+* A margin inside the noise band (or a negative one above -:data:`NEAR_KERNEL_BAND`)
+  has two causes, told apart by cond(U1).  Near the
   optimum U1 is nearly singular (X blows up; cond(U1) grows like the inverse
   distance to the optimum) and the verdict is left open ("at the boundary").  But
   X >= 0 may also have a *near-kernel*: a state whose cost-to-go is zero to working
@@ -86,12 +87,21 @@ from numpy.typing import ArrayLike, NDArray
 
 from .generalized_plant import PlantMatrices
 
-__all__ = ["DescriptorFilter", "RiccatiTest", "riccati_test", "RICCATI_NOISE",
+__all__ = ["DescriptorFilter", "RiccatiTest", "riccati_test", "RICCATI_NOISE", "NEAR_KERNEL_BAND",
            "TRUSTED_CONDITION", "NONCENTRAL_FRACTION"]
 
 #: Margins (relative smallest eigenvalue of U1'U2) below this are numerical noise:
 #: a thousand times the unit roundoff (measured noise at the optimum: 1e-16..1e-14).
 RICCATI_NOISE = 1e3 * np.finfo(float).eps
+#: Eigenvalues of the Hamiltonian pencil with |lambda| below this times the largest are
+#: "at the origin" (see ``_stable_subspace``).
+ORIGIN_TOLERANCE = 1e-8
+#: Negative margins down to -NEAR_KERNEL_BAND are checked for a near-kernel of X >= 0
+#: (forming X where cond(U1) allows) before they count as a rejection, and only a
+#: margin below it is a certain one.  Measured on the closed-loop rows of (20) (the
+#: two-inertia joint, 16 states): feasible gammas at margins -1.7e-11 .. -3e-15, the
+#: first infeasible one at -4.8e-4; sqrt(unit roundoff) lies between by decades.
+NEAR_KERNEL_BAND = math.sqrt(np.finfo(float).eps)
 #: Largest cond(U1) at which X = U2 U1^-1 is formed to settle a margin inside the
 #: noise band: X is then accurate to about sqrt(unit roundoff) relative, far below
 #: the O(1) relative negative eigenvalue X has past the optimum.
@@ -151,8 +161,8 @@ class RiccatiTest:
         ``certain`` is what makes gamma an upper bound).
     reason : str
         "feasible", "feedthrough condition", "imaginary-axis eigenvalues",
-        "X not positive semidefinite", "at the boundary", "unstable closed loop" or
-        "QZ reordering failed".
+        "X not positive semidefinite", "at the boundary", "unstable closed loop",
+        "eigenvalues at the origin" or "QZ reordering failed".
     margin : float
         lambda_min(U1'U2) / ||U1'U2|| (nan when the pencil test failed first).  A
         feasible verdict can have a margin inside the noise band when X has a
@@ -174,7 +184,11 @@ def _failure(gamma: float, reason: str, certain: bool, margin: float = math.nan)
 
 
 def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int, balance: bool):
-    """Balanced, compressed extended pencil; returns (U1, U2, stable count) or None."""
+    """Balanced, compressed extended pencil; returns (U1, U2, stable count, at origin) or None.
+
+    ``at origin`` is True when the stable count is off by eigenvalues at the origin
+    only (see the note in the code): the verdict is then uncertain.
+    """
     size = 2 * n + m
     scale = np.ones(size)
     if balance:
@@ -199,11 +213,21 @@ def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int, balance: bool):
         return None
     with np.errstate(divide="ignore", invalid="ignore"):
         eigenvalues = alpha / beta
-    stable = int(np.sum(np.isfinite(eigenvalues) & (eigenvalues.real < 0.0)))
+    finite = np.isfinite(eigenvalues)
+    stable = int(np.sum(finite & (eigenvalues.real < 0.0)))
+    at_origin = False
+    if stable != n and np.any(finite):
+        # A pair of eigenvalues at the origin (an invariant zero at s = 0 of the plant:
+        # the closed-loop rows of (20) when L has more integrators than W_SD, so that
+        # W_SD S0 and W_T S0 both vanish at s = 0 and Q acts on neither row there) falls
+        # on either side of the axis by rounding: that count says nothing about gamma
+        size_scale = float(np.max(np.abs(eigenvalues[finite])))
+        origin = finite & (np.abs(eigenvalues) <= ORIGIN_TOLERANCE * size_scale)
+        at_origin = 0 < abs(stable - n) <= np.count_nonzero(origin)
     undo = 1.0 / scale[:size - m]
     u1 = z[:n, :n] * undo[:n, None]
     u2 = z[n:2 * n, :n] * undo[n:2 * n, None]
-    return u1, u2, stable
+    return u1, u2, stable, at_origin
 
 
 def _semidefinite_with_near_kernel(u1: NDArray, u2: NDArray) -> bool:
@@ -290,16 +314,24 @@ def _single_test(plant: PlantMatrices, central: bool, balance: bool, input_scale
     result = _stable_subspace(h, j, n, m, balance)
     if result is None:
         return _failure(plant.gamma, "QZ reordering failed", False)
-    u1, u2, stable = result
+    u1, u2, stable, at_origin = result
     if stable != n:
+        if at_origin:
+            return _failure(plant.gamma, "eigenvalues at the origin", False)
         return _failure(plant.gamma, "imaginary-axis eigenvalues", True)
     product = u1.T @ u2
     product = 0.5 * (product + product.T)
     size = float(np.linalg.norm(product, 2))
     margin = float(np.linalg.eigvalsh(product)[0] / size) if size > 0 else 0.0
     if margin <= -RICCATI_NOISE:
-        return _failure(plant.gamma, "X not positive semidefinite", True, margin)
-    if margin < RICCATI_NOISE and not _semidefinite_with_near_kernel(u1, u2):
+        # past the optimum lambda_min(U1'U2) is of the order of -||U1'U2||; a small
+        # negative margin may be a near-kernel of X >= 0 instead (measured: -1.7e-11 on
+        # the 16-state closed-loop rows of (20), cond(U1) = 256, X >= 0 to its accuracy)
+        near_kernel = margin > -NEAR_KERNEL_BAND and _semidefinite_with_near_kernel(u1, u2)
+        if not near_kernel:
+            return _failure(plant.gamma, "X not positive semidefinite", margin <= -NEAR_KERNEL_BAND,
+                            margin)
+    elif margin < RICCATI_NOISE and not _semidefinite_with_near_kernel(u1, u2):
         return _failure(plant.gamma, "at the boundary", False, margin)
     g = -np.linalg.solve(r, b.T @ u2 + s.T @ u1)
     g_w, g_u = g[0:1], g[1:2]

@@ -39,6 +39,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable
@@ -50,10 +51,11 @@ from numpy.typing import NDArray
 from ..errors import InvalidStructureError, SolverError
 from ..evaluation import evaluate
 from ..limits import Deadline, DeadlineExpired
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..qfilter import FilterCoefficients
 from ..results import Status
 from ..structure import Structure
+from ..weights import RationalWeight, validate_weight
 from .generalized_plant import GeneralizedPlant, build_generalized_plant, rational_weights
 from .internal_model import (CandidateError, filter_roots, integrator_filter, projected_filter,
                              regularised_filter)
@@ -106,8 +108,21 @@ INTERNAL_MODELS = ("integrators", "regularised")
 #: mu of the integral factors (s + mu) / s added to a W_C with fewer than q + 1
 #: integrators, as a fraction of the first 0 dB crossing of W_TD (above which |Q|
 #: must fall below one, so the bandwidth of Q lies below it).  Below mu the factor
-#: asks |1 - Q| to fall like w^(q+1), which the internal model (7) gives anyway.
-INTEGRATOR_ZERO_RATIO = 1e-3
+#: asks |1 - Q| to fall like w^(q+1), which the internal model (7) gives anyway; the
+#: closer mu sits to the band, the more it costs.  Measured with the full-order
+#: synthesis of (20) on the built-in loops (the rows W_SD S0 lose the integrators of
+#: W_SD to the zeros of S0): verified gamma / certified bound 0.9965, 0.9995, 0.99998
+#: (joint, q = 0) and 0.9921, 0.9990, 0.9997 (joint, q = 1) for ratios 1e-2, 1e-3,
+#: 1e-4; 1e-5 gained below 1e-4 more.
+INTEGRATOR_ZERO_RATIO = 1e-4
+#: delta of the relaxation that moves zeros at s = 0 common to W_A and W_B to -delta
+#: (see ``_relaxed_plant``), as a fraction of the lowest characteristic frequency: as
+#: delta -> 0 the relaxed optimum tends to the original one from above, but the
+#: Riccati margins lose accuracy with delta.  Measured on a DC motor loop (W_SD S0 and
+#: W_T S0 both vanish at s = 0; verified limit 13192.6): certified bounds 13204.6,
+#: 13206.3, 13194.0, 13205.6 for 1e-1 .. 1e-4; at 1e-5 the margins of feasible gammas
+#: fell to -8e-8 and the bound was lost.
+ORIGIN_ZERO_SHIFT = 1e-2
 #: Points of the log grid used to locate the 0 dB crossing of W_TD (initial gamma).
 _CROSSING_GRID_POINTS = 400
 
@@ -280,14 +295,14 @@ class SynthesisResult:
         return self.relaxed.upper if self.relaxed is not None else None
 
 
-def _frequency_scale(problem: InnerLoopProblem) -> float:
+def _frequency_scale(problem: StackedProblem) -> float:
     corners = problem.characteristic_frequencies()
     if corners.size == 0:
         return 1.0
     return float(np.exp(np.mean(np.log(corners))))
 
 
-def _robustness_crossing(problem: InnerLoopProblem, w0: float) -> float:
+def _robustness_crossing(problem: StackedProblem, w0: float) -> float:
     """The first 0 dB crossing of |W_TD| on a log grid of the problem's band (w0 if none)."""
     low, high = problem.frequency_band(2.0)
     omega = np.logspace(np.log10(low), np.log10(high), _CROSSING_GRID_POINTS)
@@ -295,7 +310,7 @@ def _robustness_crossing(problem: InnerLoopProblem, w0: float) -> float:
     return float(omega[above[0]]) if above.size else w0
 
 
-def _initial_gamma(problem: InnerLoopProblem, w0: float) -> float:
+def _initial_gamma(problem: StackedProblem, w0: float) -> float:
     """1 / |W_C(j w_t)| at the first 0 dB crossing w_t of W_TD (w0 if none).
 
     Problem (29) forces |Q| < 1 where |W_TD| > 1, so there |1 - Q| is of order one
@@ -308,7 +323,7 @@ def _initial_gamma(problem: InnerLoopProblem, w0: float) -> float:
     return 1.0 / performance
 
 
-def _control_effort(problem: InnerLoopProblem, pseudo_plant: PseudoPlant) -> float:
+def _control_effort(problem: StackedProblem, pseudo_plant: PseudoPlant) -> float:
     """eps = EFFORT_INFLUENCE min max(1, |W_TD|) / |P~^-1| over the band (see the constant)."""
     corners = problem.characteristic_frequencies()
     low, top = (float(corners[0]) / 100.0, float(corners[-1])) if corners.size else (0.01, 1.0)
@@ -319,7 +334,7 @@ def _control_effort(problem: InnerLoopProblem, pseudo_plant: PseudoPlant) -> flo
 
 
 def setup_synthesis(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     structure: Structure,
     *,
     pseudo_plant: object = None,
@@ -334,7 +349,9 @@ def setup_synthesis(
 
     Parameters
     ----------
-    problem : InnerLoopProblem
+    problem : StackedProblem
+        Problem (29) (an InnerLoopProblem), or another stacked problem with rational
+        rows (the closed-loop rows of (20), whose robustness row has a constant part c).
     structure : Structure
         k and q are used; n is not.
     pseudo_plant : control.TransferFunction, optional
@@ -378,7 +395,7 @@ def setup_synthesis(
         raise ValueError(f"internal_model must be one of {INTERNAL_MODELS}, got {internal_model!r}")
     w0 = _positive("frequency_scale", frequency_scale) if frequency_scale is not None \
         else _frequency_scale(problem)
-    added = q + 1 - performance.integrators if internal_model == "integrators" else 0
+    added = q + 1 - _net_integrators(performance) if internal_model == "integrators" else 0
     mu = None
     if added > 0:
         # (10) turns the regularised integrators of W_C into the q + 1 zeros of 1 - Q at
@@ -428,7 +445,7 @@ def setup_synthesis(
     return SynthesisSetup(plant, central, k, q, internal_model, initial, max(added, 0), mu)
 
 
-def _with_integral_factors(problem: InnerLoopProblem, count: int, zero: float) -> InnerLoopProblem:
+def _with_integral_factors(problem: StackedProblem, count: int, zero: float) -> StackedProblem:
     """The problem with W_C multiplied by ((s + zero) / s)^count (for the synthesis only).
 
     The factor is at least one at every frequency and tends to one above ``zero``, so a
@@ -437,7 +454,14 @@ def _with_integral_factors(problem: InnerLoopProblem, count: int, zero: float) -
     """
     s = control.tf("s")
     factor = ((s + zero) / s) ** count
-    return InnerLoopProblem(problem.performance.system * factor, problem.robustness_weight)
+    weight = validate_weight(problem.performance.system * factor, problem.WEIGHT_LABELS[0],
+                             allow_integrators=True, allow_improper=False)
+    return problem.with_performance_weight(weight)
+
+
+def _net_integrators(weight: RationalWeight) -> int:
+    """Integrators minus exact zeros at s = 0: the power of 1/s of the weight near s = 0."""
+    return weight.integrators - int(np.count_nonzero(weight.zeros == 0))
 
 
 def _positive(name: str, value: float) -> float:
@@ -588,7 +612,7 @@ def _probe_certain_rejection(tester: _Tester, settings: SearchSettings) -> None:
         step *= settings.bracket_factor
 
 
-def _candidate(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float) -> Candidate:
+def _candidate(problem: StackedProblem, setup: SynthesisSetup, gamma: float) -> Candidate:
     """Build and verify the filter of the Riccati solution at ``gamma``.
 
     Under the (10) treatment two constructions are tried: the integrator filter (10')
@@ -622,7 +646,7 @@ def _candidate(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float) -
     return best
 
 
-def _verified(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float,
+def _verified(problem: StackedProblem, setup: SynthesisSetup, gamma: float,
               construct: Callable[[], tuple[FilterCoefficients, NDArray]], fastest: float) -> Candidate:
     """One construction of the filter, checked for its relative degree and evaluated."""
     try:
@@ -642,23 +666,55 @@ def _verified(problem: InnerLoopProblem, setup: SynthesisSetup, gamma: float,
     return Candidate(gamma, evaluation.gamma, coefficients, message, fastest, moved_zeros)
 
 
-def _relaxed_plant(problem: InnerLoopProblem, setup: SynthesisSetup) -> GeneralizedPlant | None:
-    """The plant whose Riccati bound covers every stable Q of relative degree >= k."""
+def _relaxed_plant(problem: StackedProblem, setup: SynthesisSetup) -> GeneralizedPlant | None:
+    """The plant whose Riccati bound covers every stable Q of relative degree >= k.
+
+    Where W_A and W_B share zeros at s = 0 (the closed-loop rows of (20) when L has
+    more integrators than W_SD: both rows vanish there whatever Q), the plant has an
+    invariant zero at s = 0 and the Riccati verdicts are noise (a pair of pencil
+    eigenvalues at the origin).  The relaxation then also moves the common zeros to
+    -delta on the path of u only: since s Q = (s + delta) [s Q / (s + delta)] with the
+    bracket stable and of the same relative degree, every pair (W_A Q, W_B Q) of the
+    original problem is a pair (W_A' Q', W_B' Q') of the relaxed one, whose optimum
+    therefore bounds the original's (``ORIGIN_ZERO_SHIFT``).
+    """
     performance, robustness = rational_weights(problem)
     plant = setup.plant
     excess = max(robustness.excess, 0)
+    common = min(_zeros_at_origin(performance), _zeros_at_origin(robustness))
     if plant.control_effort == 0.0 and plant.pseudo_plant.relative_degree == excess \
-            and setup.added_integrators == 0:
+            and setup.added_integrators == 0 and common == 0:
         return plant
     biproper_wc = performance.excess == 0
     if robustness.excess < 0 and not biproper_wc:
         return None  # D12 = 0 without an effort row: no certified bound
     relaxed = default_pseudo_plant(excess, plant.pseudo_plant.pole or plant.frequency_scale)
+    control_weights = None
+    if common:
+        corners = problem.characteristic_frequencies()
+        shift = ORIGIN_ZERO_SHIFT * (float(corners[0]) if corners.size else plant.frequency_scale)
+        control_weights = (_shifted_origin_zeros(performance, common, shift),
+                           _shifted_origin_zeros(robustness, common, shift))
     try:
         return build_generalized_plant(problem, relaxed, plant.frequency_scale,
-                                       plant.regularisation, 0.0)
+                                       plant.regularisation, 0.0, control_weights)
     except (InvalidStructureError, ValueError):
         return None
+
+
+def _zeros_at_origin(weight: RationalWeight) -> int:
+    """Exact zeros at s = 0 left after the integrators (0 if the weight has integrators)."""
+    return max(-_net_integrators(weight), 0)
+
+
+def _shifted_origin_zeros(weight: RationalWeight, count: int, shift: float) -> RationalWeight:
+    """The weight with ``count`` of its exact zeros at s = 0 moved to s = -shift."""
+    zeros = np.array(weight.zeros, dtype=complex)
+    at_origin = np.flatnonzero(zeros == 0)[:count]
+    zeros[at_origin] = -shift
+    s = control.tf("s")
+    system = weight.system * ((s + shift) / s) ** count
+    return dataclasses.replace(weight, zeros=zeros, system=system)
 
 
 def _consistent_bound(relaxed: BoundarySearch, boundary: BoundarySearch,
@@ -685,7 +741,7 @@ def _consistent_bound(relaxed: BoundarySearch, boundary: BoundarySearch,
 
 
 def synthesize(
-    problem: InnerLoopProblem,
+    problem: StackedProblem,
     setup: SynthesisSetup,
     settings: SearchSettings,
     deadline: Deadline,

@@ -85,6 +85,11 @@ class Route(abc.ABC):
         Whether the route solves the closed-loop problem (20) directly, on its rows
         :class:`qconvex.closed_loop.rows.ClosedLoopRows` (a constant part W_T T0 in
         the robustness row); the others go through (29) with derived weights.
+    closed_loop_formulation : str
+        The ``formulation=`` a closed-loop design takes when none is given:
+        ``"direct"`` for the routes made for (20) on a grid, ``"sufficient"`` for the
+        others (the H-infinity route solves (20) directly only when asked, the
+        paper's route through (29) being its reference).
     needs_rational_weights : bool
         Whether the route needs rational weights (state-space models); the others
         also take frequency-response data.
@@ -103,6 +108,7 @@ class Route(abc.ABC):
     requires_classical_structure: ClassVar[bool] = False
     designs_sampled: ClassVar[bool] = False
     solves_closed_loop: ClassVar[bool] = False
+    closed_loop_formulation: ClassVar[str] = "sufficient"
     needs_rational_weights: ClassVar[bool] = False
     renamed_options: ClassVar[Mapping[str, str]] = {}
 

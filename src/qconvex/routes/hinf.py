@@ -57,7 +57,7 @@ from ..hinf.reduction import raise_order, reduce_filter
 from ..hinf.synthesis import (INTERNAL_MODELS, SearchSettings, SynthesisResult, setup_synthesis,
                               synthesize)
 from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..problem import StackedProblem
 from ..results import GammaBracket, RouteDetails, SolverStatistics, Status
 from ..structure import Structure
 from .base import Route, RouteOutcome
@@ -196,6 +196,7 @@ class HinfRoute(Route):
 
     name: ClassVar[str] = "hinf"
     needs_rational_weights: ClassVar[bool] = True
+    solves_closed_loop: ClassVar[bool] = True
     pseudo_plant: object = None
     pseudo_plant_pole: float | None = None
     regularisation: float | None = None
@@ -252,7 +253,7 @@ class HinfRoute(Route):
             max_backoff_steps=self.max_backoff_steps, acceptance=self.acceptance,
         )
 
-    def synthesize(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> SynthesisResult:
+    def synthesize(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> SynthesisResult:
         """Run the synthesis (without reduction); see :func:`qconvex.hinf.synthesis.synthesize`."""
         setup = setup_synthesis(
             problem, structure, pseudo_plant=self.pseudo_plant,
@@ -262,7 +263,7 @@ class HinfRoute(Route):
         )
         return synthesize(problem, setup, self.settings(), deadline, self.certify_upper)
 
-    def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
+    def solve(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
         """Synthesise, verify, optionally reduce; see the module docstring."""
         result = self.synthesize(problem, structure, deadline)
         best = result.best

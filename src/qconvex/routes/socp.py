@@ -64,6 +64,7 @@ class SocpRoute(ConvexRouteOptions):
     name: ClassVar[str] = "socp"
     designs_sampled: ClassVar[bool] = True
     solves_closed_loop: ClassVar[bool] = True
+    closed_loop_formulation: ClassVar[str] = "direct"
 
     def solve(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
         """Choose or fix the poles, solve and certify; see the module docstring.

@@ -19,6 +19,18 @@ between grid points, its frequency is added to the grid and the fit is repeated
 (``max_refinements``), and as a last resort the gain is raised by exactly the missing
 factor (``max_gain_raises``), then certified again (:func:`fit_and_certify`).
 
+The order
+---------
+``order=None`` lets the chain choose it: the chain is run up to ``max_order`` poles and
+the lowest order whose objective, as a mean log ratio over the band, is within
+``ORDER_TOLERANCE`` decades of the best order's is kept (then polished from the
+model-based starts of that order and certified).  The exponent of s in the weight
+(``integrators``: r > 0 integrators, r < 0 exact zeros at s = 0) and the excess of
+zeros over poles are set by the caller from the target's slopes at both ends, so the
+log ratio stays bounded at both ends of the band and the objective measures the
+band, not its ends; ``excess`` < 0 (a roll-off) makes the chain start with -excess
+poles.
+
 This module is one algorithm (the search, the repair loop and the plain data fit
 share their grid, objective and candidates) and reads best whole.
 
@@ -118,6 +130,15 @@ SLSQP_TOLERANCE = 1e-7
 
 #: Points added around each violating frequency, as fractions of the local grid step.
 REFINEMENT_OFFSETS = (-0.5, -0.25, 0.0, 0.25, 0.5)
+
+
+#: With ``order=None``: the lowest order whose mean log10 ratio is within this of the
+#: best order's is chosen (0.005 decades: 1.2 %, far below the margin of (23), (27)).
+ORDER_TOLERANCE = 0.005
+
+
+#: With ``order=None``: the highest order the chain tries (besides its base poles).
+DEFAULT_MAX_ORDER = 8
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,31 +278,42 @@ def _polish(problem: _Problem, shape: Shape, theta: FloatArray, least_squares_fi
 
 def _search(
     problem: _Problem,
-    order: int,
+    order: int | None,
     excess: int,
     integrators: int,
-    initial: Sequence[tuple[ArrayLike, ArrayLike]],
+    initial: Sequence[tuple[ArrayLike, ArrayLike]] | Callable[[int], Sequence[tuple[ArrayLike, ArrayLike]]],
     deadline: Deadline,
-) -> tuple[_Candidate, int]:
-    """Best local optimum over the order chain and the given starts; returns (best, fits).
+    max_order: int = DEFAULT_MAX_ORDER,
+) -> tuple[_Candidate, int, int]:
+    """Best local optimum over the order chain and the given starts.
 
-    The chain starts from the best weight with no poles (a constant, or ``excess`` fast
-    zeros) and raises the order by one pole and one zero at a time, inserting the new
-    pair as a cancelling real pair (so the start is as good as the previous order) at
-    the frequency of the largest log ratio and at the band's centre.
+    The chain starts from the best weight with the fewest poles (a constant, or
+    ``excess`` fast zeros, or -``excess`` poles for a roll-off) and raises the order by
+    one pole and one zero at a time, inserting the new pair as a cancelling real pair
+    (so the start is as good as the previous order) at the frequency of the largest
+    log ratio and at the band's centre.  With ``order=None`` the order is chosen as in
+    the module notes (up to ``max_order``); ``initial`` may then be a function of the
+    order.  Returns (best, fits, order).
     """
     omega = problem.omega
     root_floor = omega[0] / 10.0**PARAMETER_DECADES
-    shape = Shape.of_degrees(excess, 0, integrators)
-    theta = shape.parameters_from_roots(np.full(excess, -omega[-1]), [], root_floor, shape.bounds(omega))
+    base = max(0, -excess)
+    top = max(base, max_order) if order is None else order
+    if top < base:
+        raise ValueError(f"a weight with excess {excess} needs at least {base} poles, got order {order}")
+    centre = math.sqrt(omega[0] * omega[-1])
+    shape = Shape.of_degrees(base + excess, base, integrators)
+    theta = shape.parameters_from_roots(np.full(base + excess, -omega[-1]), np.full(base, -centre),
+                                        root_floor, shape.bounds(omega))
     assert theta is not None
-    current = _polish(problem, shape, theta, least_squares_first=False)
+    current = _polish(problem, shape, theta, least_squares_first=base > 0)
     fits = 1
-    for step in range(1, order + 1):
+    chain = {base: current}
+    for step in range(base + 1, top + 1):
         if deadline.expired():
             break
         ratio = current.log_ratio(problem)
-        places = (float(omega[int(np.argmax(ratio))]), math.sqrt(omega[0] * omega[-1]))
+        places = (float(omega[int(np.argmax(ratio))]), centre)
         zeros, poles, _ = current.shape.roots(current.theta)
         shape = Shape.of_degrees(step + excess, step, integrators)
         best: _Candidate | None = None
@@ -297,9 +329,16 @@ def _search(
                     best = candidate
         assert best is not None
         current = best
+        chain[step] = current
+    if order is None:
+        width = float(np.sum(problem.weights)) * math.log(10.0)
+        means = {step: candidate.objective / width for step, candidate in chain.items()}
+        lowest = min(means.values())
+        order = min(step for step, mean in means.items() if mean <= lowest + ORDER_TOLERANCE)
+    starts = initial(order) if callable(initial) else initial
     final_shape = Shape.of_degrees(order + excess, order, integrators)
-    candidates = [current] if current.shape == final_shape else []
-    for start_zeros, start_poles in initial:
+    candidates = [chain[order]] if order in chain else []
+    for start_zeros, start_poles in starts:
         if deadline.expired():
             break
         theta = final_shape.parameters_from_roots(start_zeros, start_poles, root_floor, final_shape.bounds(omega))
@@ -313,7 +352,7 @@ def _search(
             f"the time limit of {deadline.time_limit} s was reached before a weight of order "
             f"{order} was fitted; raise time_limit or lower the order"
         )
-    return _best(candidates), fits
+    return _best(candidates), fits, order
 
 
 def _best(candidates: Sequence[_Candidate]) -> _Candidate:
@@ -326,7 +365,11 @@ def _system(candidate: _Candidate, extra_gain: float = 1.0) -> tuple[control.Tra
     gain = math.exp(candidate.log_gain + scale) * extra_gain
     numerator = gain * np.real(np.poly(zeros)) if zeros.size else np.array([gain])
     denominator = np.real(np.poly(poles)) if poles.size else np.array([1.0])
-    denominator = np.concatenate([denominator, np.zeros(candidate.shape.integrators)])
+    power = candidate.shape.integrators   # > 0: integrators, < 0: exact zeros at s = 0
+    if power > 0:
+        denominator = np.concatenate([denominator, np.zeros(power)])
+    elif power < 0:
+        numerator = np.concatenate([numerator, np.zeros(-power)])
     return control.tf(numerator, denominator), zeros, poles, gain
 
 
@@ -336,7 +379,7 @@ def check_order(order: int, excess: int, integrators: int) -> None:
             raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
 
 
-def check_asymptotes(high_power: int, order: int, excess: int, integrators: int, role: str) -> None:
+def check_asymptotes(high_power: int, order: int | None, excess: int, integrators: int, role: str) -> None:
     """Can W = g s^-r (order + excess zeros)/(order poles) bound a target ~ w^high as w -> inf?
 
     At w -> 0 no check is needed: the targets of (23) and (27) behave like w^nu with
@@ -344,8 +387,10 @@ def check_asymptotes(high_power: int, order: int, excess: int, integrators: int,
     W_C keeps the r integrators of W_SD), and W ~ g w^-r.
     """
     if excess - integrators < high_power:
+        degree = f"order + {excess}" if order is None else str(order + excess)
         raise InfeasibleError(
-            f"the requested {role} of order {order} with numerator degree {order + excess} "
+            f"the requested {role} of order {order if order is not None else 'chosen by the fit'} "
+            f"with numerator degree {degree} "
             f"behaves like w^{excess - integrators} as w -> infinity, but its target grows like "
             f"w^{high_power}, so no gain reaches the margin: use excess >= "
             f"{high_power + integrators} (an improper W_TD is allowed up to the relative "
@@ -421,19 +466,23 @@ def fit_and_certify(
     *,
     omega: FloatArray,
     log_target: Callable[[FloatArray], FloatArray],
-    order: int,
+    order: int | None,
     excess: int,
     integrators: int,
     margin: float,
-    initial: Sequence[tuple[ArrayLike, ArrayLike]],
+    initial: Sequence[tuple[ArrayLike, ArrayLike]] | Callable[[int], Sequence[tuple[ArrayLike, ArrayLike]]],
     inequality_of: Callable[[control.TransferFunction], MagnitudeInequality] | None,
     max_refinements: int,
     max_gain_raises: int,
     time_limit: float | None,
     description: str,
     floor: float = 0.0,
+    max_order: int = DEFAULT_MAX_ORDER,
 ) -> FittedWeight:
-    """Fit on the grid, then certify, refine the grid, raise the gain; see the module notes."""
+    """Fit on the grid, then certify, refine the grid, raise the gain; see the module notes.
+
+    ``order=None`` chooses the order (up to ``max_order``), see the module notes.
+    """
     floor = _check_floor(floor)
     for name, value in (("max_refinements", max_refinements), ("max_gain_raises", max_gain_raises)):
         if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
@@ -444,7 +493,7 @@ def fit_and_certify(
     # the pad gives the strict continuous certificate room; plain data fits need none
     pad = math.log1p(FIT_PAD if inequality_of is not None else DATA_PAD)
     problem = _Problem.build(omega, original_target + pad, floor=floor)
-    candidate, fits = _search(problem, order, excess, integrators, initial, deadline)
+    candidate, fits, order = _search(problem, order, excess, integrators, initial, deadline, max_order)
     system = _system(candidate)[0]
     certificate: MagnitudeCertificate | None = None
     refinements = 0

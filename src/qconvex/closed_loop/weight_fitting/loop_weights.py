@@ -1,12 +1,29 @@
 """W_TD and W_C of (23) and (27) from the outer loop: rational fits, certified.
 
-:func:`robustness_weight_from_bound` fits a W_TD of a chosen order above the target
-m = (1 + margin) / E(w) and :func:`performance_weight_from_sensitivity` a W_C above
-(1 + margin) |W_SD S0| (keeping the q + 1 exact integrators of W_SD), both with the
+:func:`robustness_weight_from_bound` fits a W_TD above the target m = (1 + margin) /
+E(w) and :func:`performance_weight_from_sensitivity` a W_C above (1 + margin) |W_SD S0|,
+both with the
 fit of :mod:`qconvex.closed_loop.weight_fitting.fit`, started also from a balanced
 truncation of the loop function that dominates the target (W_T S0 for (23), the
 non-integral part of W_SD S0 for (27)), and certified on continuous frequency against
 the true E(w) and |W_SD S0| (:mod:`qconvex.closed_loop.weight_fitting.inequalities`).
+
+Structure and order
+-------------------
+By default (``order=None``) both follow the target.  The order is chosen by the fit
+(the lowest within 0.005 decades of the best, up to eight poles).  W_C takes the
+target's slopes at both ends: |W_SD S0| ~ w^a as w -> 0, where a = (integrators of L)
+- (integrators of W_SD), so W_C gets -a integrators when a < 0 and a exact zeros at
+s = 0 when a > 0 (an L with integrators makes |W_SD S0| vanish at s = 0, and a W_C
+keeping the integrators of W_SD would lie decades above it there); and ~ w^b as
+w -> inf (b = the excess of W_SD), so W_C rolls off as fast.  Measured on a DC motor
+with an integrator under a lead controller (W_SD with two poles near s = 0): the
+W_C of the former default, order 0 with the integrators of W_SD, was a constant
+up to 8.5 decades above the bound; the slope-matched fit at the chosen order 5
+lies on it.  W_TD takes the excess of the target at high frequency (that of W_T:
+an improper W_T gives an improper W_TD).  With an explicit ``order`` the former
+structure is kept (W_C with the integrators of W_SD and as many zeros as poles, W_TD
+with ``excess``).
 
 References
 ----------
@@ -63,10 +80,10 @@ def robustness_weight_from_bound(
     plant: object,
     controller: object,
     uncertainty_weight: object,
-    order: int,
+    order: int | None = None,
     *,
     margin: float = DEFAULT_MARGIN,
-    excess: int = 0,
+    excess: int | None = None,
     floor: float = ROBUSTNESS_FLOOR,
     frequencies: ArrayLike | None = None,
     points: int = DEFAULT_POINTS,
@@ -83,12 +100,13 @@ def robustness_weight_from_bound(
         Pn and C (SISO, continuous, proper; C stabilises Pn; integrators allowed).
     uncertainty_weight : control.TransferFunction or control.StateSpace
         W_T of (15), stable (improper allowed).
-    order : int
-        Number of poles of W_TD.
+    order : int, optional
+        Number of poles of W_TD; default: chosen by the fit (module notes).
     margin : float, optional
         Relative margin of (23): the target is m = (1 + margin) / E(w).
     excess : int, optional
-        Numerator degree minus ``order`` (W_TD may be improper by up to k, (29)).
+        Numerator degree minus ``order`` (W_TD may be improper by up to k, (29));
+        default: the excess of the target at high frequency, at least 0.
     floor : float, optional
         Magnitude below which the tightness of W_TD does not count in the objective
         (see :func:`fit_upper_bound` and ``ROBUSTNESS_FLOOR``); 0 minimises the plain
@@ -149,12 +167,14 @@ def robustness_weight_from_bound(
     True
     """
     margin = check_margin(margin)
-    check_order(order, excess, 0)
     loop = outer_loop(plant, controller)
     uncertainty = factored_uncertainty_weight(uncertainty_weight)
     check_precondition(loop, uncertainty, CERTIFICATE_TIME_LIMIT)
     main = uncertainty * loop.sensitivity_magnitude()
     offset = uncertainty * loop.complementary_magnitude()
+    if excess is None:
+        excess = max(main.high_frequency_power, 0)
+    check_order(0 if order is None else order, excess, 0)
     check_asymptotes(main.high_frequency_power, order, excess, 0, "robustness weight W_TD")
     if main.low_frequency_power == 0:
         dc_target = (1.0 + margin) * main.low_frequency_coefficient / (
@@ -180,7 +200,7 @@ def robustness_weight_from_bound(
 
     return fit_and_certify(
         omega=omega, log_target=log_target, order=order, excess=excess, integrators=0,
-        margin=margin, initial=model_starts(model, order, excess, omega),
+        margin=margin, initial=lambda chosen: model_starts(model, chosen, excess, omega),
         inequality_of=inequality_of, max_refinements=max_refinements,
         max_gain_raises=max_gain_raises, time_limit=time_limit,
         description="robustness weight W_TD of (23)", floor=floor,
@@ -191,7 +211,7 @@ def performance_weight_from_sensitivity(
     plant: object,
     controller: object,
     sensitivity_weight: object,
-    order: int,
+    order: int | None = None,
     *,
     margin: float = DEFAULT_MARGIN,
     floor: float = 0.0,
@@ -204,9 +224,11 @@ def performance_weight_from_sensitivity(
 ) -> FittedWeight:
     """A rational W_C with |W_C| > (1 + margin) |W_SD / (1 + L)| for all w (27), certified.
 
-    The exact integrators of W_SD (its q + 1 integral factors) are kept as exact
-    integrators of W_C: W_C = F / s^(q+1) with F stable, minimum phase, proper, of
-    ``order`` poles.
+    By default W_C = s^a F with F stable, minimum phase and proper, a and the roll-off of
+    F taken from the slopes of |W_SD S0| at both ends and the order of F chosen by the
+    fit (module notes).  With an explicit ``order`` the exact integrators of W_SD (its
+    q + 1 integral factors) are kept as exact integrators of W_C: W_C = F / s^(q+1)
+    with F biproper of ``order`` poles.
 
     Parameters
     ----------
@@ -214,8 +236,9 @@ def performance_weight_from_sensitivity(
         Pn and C (C stabilises Pn).
     sensitivity_weight : control.TransferFunction or control.StateSpace
         W_SD of (19), e.g. ``integral_weight(q, w_s)``.
-    order : int
-        Number of poles of F (W_C has ``order`` + q + 1 poles).
+    order : int, optional
+        Number of poles of F (W_C then has ``order`` + q + 1 poles); default: the
+        slope-matched structure at the order the fit chooses.
     margin : float, optional
         Relative margin: the target is (1 + margin) |W_SD S0|.
     floor : float, optional
@@ -227,8 +250,9 @@ def performance_weight_from_sensitivity(
     Returns
     -------
     FittedWeight
-        ``system`` is W_C, ``integrators`` = q + 1, ``certificate`` proves (27) with the
-        margin on continuous frequency.
+        ``system`` is W_C; ``integrators`` its power of 1/s (q + 1 with an explicit
+        order; negative for exact zeros at s = 0); ``certificate`` proves (27) with
+        the margin on continuous frequency.
 
     Raises
     ------
@@ -261,11 +285,16 @@ def performance_weight_from_sensitivity(
     (2, True)
     """
     margin = check_margin(margin)
-    check_order(order, 0, 0)
+    check_order(0 if order is None else order, 0, 0)
     loop = outer_loop(plant, controller)
     sensitivity, integrators = factored_sensitivity_weight(sensitivity_weight)
     main = sensitivity * loop.sensitivity_magnitude()
-    check_asymptotes(main.high_frequency_power, order, 0, integrators, "performance weight W_C")
+    excess = 0
+    if order is None:
+        # the slopes of the target at both ends (module notes)
+        integrators = -main.low_frequency_power
+        excess = main.high_frequency_power - main.low_frequency_power
+    check_asymptotes(main.high_frequency_power, order, excess, integrators, "performance weight W_C")
     corners = np.concatenate([loop.corner_frequencies(), sensitivity.corner_frequencies])
     omega = fit_grid(frequencies, corners, points, decades)
     scale = math.log1p(margin)
@@ -273,7 +302,9 @@ def performance_weight_from_sensitivity(
     def log_target(points_: FloatArray) -> FloatArray:
         return scale + main.log_magnitude(points_)
 
-    model = loop_model(plant, controller, control.tf(sensitivity_weight) * control.tf([1, 0], [1]) ** integrators)
+    shift = control.tf([1, 0], [1]) ** integrators if integrators >= 0 \
+        else control.tf([1], [1, 0]) ** (-integrators)
+    model = loop_model(plant, controller, control.tf(sensitivity_weight) * shift)
 
     def inequality_of(system: control.TransferFunction) -> MagnitudeInequality:
         weight = FactoredMagnitude.from_system(system)
@@ -281,8 +312,8 @@ def performance_weight_from_sensitivity(
                                    "(27): |W_C(jw)| >= (1 + margin) |W_SD(jw) / (1 + L(jw))|")
 
     return fit_and_certify(
-        omega=omega, log_target=log_target, order=order, excess=0, integrators=integrators,
-        margin=margin, initial=model_starts(model, order, 0, omega),
+        omega=omega, log_target=log_target, order=order, excess=excess, integrators=integrators,
+        margin=margin, initial=lambda chosen: model_starts(model, chosen, excess, omega),
         inequality_of=inequality_of, max_refinements=max_refinements,
         max_gain_raises=max_gain_raises, time_limit=time_limit,
         description="performance weight W_C of (27)", floor=floor,
