@@ -1,141 +1,145 @@
-"""The closed-loop problem (20) per method: direct SOCP against the routes through (29).
+"""The closed-loop problem (20): every route as a fraction of the certified limit of (20).
 
-Run:  python benchmarks/closed_loop_table.py [case ...]     (about 3 minutes on one core)
+Run:  python benchmarks/closed_loop_table.py [--q 0 1] [--extra 0 2 4] [--family] [case ...]
 
-Cases (default): ``two_inertia_joint`` and ``hdd_nss_v1`` (DESIGN.md section 4), each
-with its outer controller C, uncertainty bound W_T (15) and W_SD = (w_s / s)^(q+1) of
-(19), q = 1.  For each structure (the classical n = k + q, and n = k + q + 2) and each
-method the table prints:
+For each case (default: every built-in case, and two loops that are not built in: a
+rigid body under a PD loop and a DC motor with an integrator under a lead controller),
+each internal-model order q (default 0 and 1) and each structure n = k + q + extra
+(default extra = 0, 2, 4), the table prints, for every route:
 
-* gamma(20): the verified gamma of (20) (``qconvex.evaluate(problem, Q)``), on
-  continuous frequency, whatever route made Q;
+* gamma(20): the verified gamma of (20) (``qconvex.evaluate(problem, Q)``) on
+  continuous frequency, whatever route made Q, and ``/limit``: that figure over the
+  certified upper bound of ``qconvex.hinf_limit(problem, k, q)`` (the full-order
+  H-infinity synthesis of (20) itself: its ``upper`` bounds the gamma of (20) of every
+  stable Q of relative degree >= k), so 1.000 is the best any filter can do;
 * gamma(29): for the routes through (29), the verified gamma of (29) on the derived
   weights (the figure the route optimised);
-* ||W_T T||: ||W_T T||_inf of (16) (< 1: robustly stable for every |Delta| <= |W_T|);
-* stable: loops with DOB internally stable over the case's perturbation set, by the
-  Nyquist criterion with the exact delay (qconvex.closed_loop.plant_family); a "*" marks a filter
-  for which the state-space eigenvalues (Pade delay of order 6) disagree for some
-  plant (their step/noise figures are then missing: "nan"); max|dT|: the worst
-  small-gain figure max_w |Delta_i(jw) T(jw)| of (14) over the set (exact delay,
-  2000-point grid);
-* |S| dB: 20 log10 |S(j w_d)| of (18) at w_d = w_c / 10 (w_c: crossover of L), the
-  attenuation of a low-frequency input disturbance relative to the open plant;
-  |1-Q| dB: 20 log10 |1 - Q(j w_d)|, what the DOB adds to the loop without it;
-* d peak: the worst (over the set) peak output error after a unit step input
-  disturbance, relative to the loop without DOB (ratio); n rms: the worst RMS output
-  error under unit-RMS sensor noise held pi / (100 w_c) (seed 0), also as a ratio;
+* ||W_T T||: ||W_T T||_inf of (16);
+* with ``--family``: the plant-family figures of the built-in cases (stable count over
+  the perturbation set by the Nyquist criterion with the exact delay, worst small-gain
+  figure max_w |Delta_i T|);
 * time: seconds of the design (weight derivation included for the (29) routes).
 
-Methods: ``binomial`` (classical, n = k + q only, through (29)); ``hinf`` (the
-paper's H-infinity synthesis through (29), full order; the order column says it;
-"reduced": balanced truncation to n and re-verification, for n > k + q);
-``socp (29) fit``: the SOCP on (29) with the certified rational weights of
-:mod:`qconvex.closed_loop.derived_weights`; ``socp (29) data``: the SOCP on (29) with the bound
-data 1.1/E and 1.1 |W_SD S0| as weights; ``socp (20)``: the direct SOCP of (20);
-``socp (20) same poles``: the direct SOCP at the poles the ``socp (29) fit`` design
-ended with (conservatism of (29) at equal poles, no pole search; only for
-n > k + q, where the numerator has free coefficients).
+Routes: ``socp (20)``, the direct SOCP of (20); ``socp (29) fit`` and ``socp (29) data``,
+the SOCP on (29) with the certified rational weights and with the bounds themselves as
+data (:func:`qconvex.closed_loop.derive_weights`); ``hinf (29)``, the paper's route
+(full order; ``reduced`` to n for n > k + q); ``hinf (20)``, the full-order synthesis
+of (20) itself (the limit's own filter) and ``hinf (20) reduced`` to n; ``binomial
+(29)`` at n = k + q.
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 
+import control
+
 import qconvex as qc
-from qconvex.cases import load_case
+from qconvex.cases import CASE_NAMES, load_case
 
-#: q of W_SD and of the structures.
-INTERNAL_MODEL_ORDER = 1
-#: Poles of the fitted W_TD per case (the lowest order whose fit is tight; see
-#: benchmarks/weight_fitting.py for the joint).
-ROBUSTNESS_ORDER = {"two_inertia_joint": 3, "hdd_nss_v1": 4, "hdd_nss_v2": 6, "hdd_fpw": 4,
-                    "rotary_flexible_link": 3}
-DEFAULT_CASES = ("two_inertia_joint", "hdd_nss_v1")
+s = control.tf("s")
 
 
-def row(name, problem, case, result, baseline, elapsed):
-    family = qc.check_plant_family(problem, result.q_filter, case.perturbed_plants, delay=case.delay)
-    attenuation = qc.low_frequency_attenuation(problem, result.q_filter)
-    inner = "-" if result.inner_gamma is None else f"{result.inner_gamma:.4g}"
-    d_ratio = family.worst_disturbance_peak / baseline.worst_disturbance_peak \
-        if family.worst_disturbance_peak is not None else float("nan")
-    n_ratio = family.worst_noise_rms / baseline.worst_noise_rms \
-        if family.worst_noise_rms is not None else float("nan")
-    print(f"  {name:<24} {result.coefficients.order:>2} {result.gamma:>10.4g} {inner:>10} "
-          f"{result.robust_stability_norm:>8.4f} {family.stable_count:>3}/{len(family.checks):<2}"
-          f"{'*' if family.disagreements else ' '} "
-          f"{family.worst_small_gain:>7.3f} {attenuation.sensitivity_db:>7.1f} "
-          f"{attenuation.observer_db:>7.1f} {d_ratio:>7.3f} {n_ratio:>7.3f} {elapsed:>6.1f}")
-    return result
+def rigid_body(q: int) -> qc.ClosedLoopProblem:
+    """A rigid body 1/(0.01 s^2) under a filtered PD loop, W_SD integral (not a built-in case)."""
+    return qc.ClosedLoopProblem(1 / (0.01 * s**2), 1.0 + 0.14 * s / (s / 500 + 1),
+                                qc.makeweight(0.05, 200.0, 3.0, order=1), qc.integral_weight(q, 2.0))
 
 
-def run_case(name: str) -> None:
+def dc_motor(q: int) -> qc.ClosedLoopProblem:
+    """A DC motor 50/(s (0.02 s + 1)) under a lead controller, W_SD with q + 1 slow poles."""
+    sensitivity = 1 / (s + 1e-3)
+    for index in range(q):
+        sensitivity = sensitivity / (s + (index + 2) * 1e-3)
+    return qc.ClosedLoopProblem(50 / (s * (0.02 * s + 1)), 0.5 * (s / 10 + 1) / (s / 100 + 1),
+                                qc.makeweight(0.1, 150.0, 4.0, order=2), sensitivity)
+
+
+USER_LOOPS = {"rigid_body_pd": rigid_body, "dc_motor_lead": dc_motor}
+
+
+def problem_of(name: str, q: int) -> tuple[qc.ClosedLoopProblem, int, object]:
+    if name in USER_LOOPS:
+        return USER_LOOPS[name](q), 2, None
     case = load_case(name)
-    q = INTERNAL_MODEL_ORDER
-    problem = qc.ClosedLoopProblem(case.nominal_plant, case.controller, case.uncertainty_weight,
-                                   case.sensitivity_weight(q))
-    crossover = problem.crossover_frequency()
-    print(f"\n=== {case.title} ({name}), q = {q}, {len(case.perturbed_plants)} plants, "
-          f"delay {case.delay:g} s")
-    print(f"    {problem.precondition}; w_c = {crossover:.4g} rad/s, w_d = {crossover / 10:.4g} rad/s")
+    return (qc.ClosedLoopProblem(case.nominal_plant, case.controller, case.uncertainty_weight,
+                                 case.sensitivity_weight(q)), case.relative_degree, case)
+
+
+def print_row(label, result, limit, elapsed, case=None, problem=None) -> None:
+    inner = "-" if getattr(result, "inner_gamma", None) is None else f"{result.inner_gamma:.4g}"
+    fraction = "-" if limit is None or not limit.upper else f"{result.gamma / limit.upper:.4f}"
+    line = (f"  {label:<22} {result.coefficients.order:>2} {result.gamma:>10.5g} {fraction:>7} "
+            f"{inner:>10} {result.robust_stability_norm:>8.4f}")
+    if case is not None:
+        family = qc.check_plant_family(problem, result.q_filter, case.perturbed_plants, delay=case.delay)
+        line += f" {family.stable_count:>3}/{len(family.checks):<3} {family.worst_small_gain:>7.3f}"
+    print(line + f" {elapsed:>6.1f}", flush=True)
+
+
+def run(name: str, q: int, extras: tuple[int, ...], family: bool) -> None:
+    problem, k, case = problem_of(name, q)
+    print(f"\n=== {name}, q = {q}: {problem.precondition}", flush=True)
     start = time.perf_counter()
-    fitted = problem.derive_weights(robustness_order=ROBUSTNESS_ORDER.get(name, 4))
+    try:
+        limit = qc.hinf_limit(problem, k, q, time_limit=60.0)
+        print(f"    limit of (20): gamma {limit.gamma:.6g} (full order {limit.design.coefficients.order}), "
+              f"upper {limit.upper:.6g} ({'certified' if limit.upper_certified else 'synthesis problem'}), "
+              f"{time.perf_counter() - start:.1f} s")
+    except qc.QconvexError as error:
+        limit = None
+        print(f"    limit of (20) failed: {type(error).__name__}: {str(error)[:100]}")
+    start = time.perf_counter()
+    fitted = problem.derive_weights()
     fit_time = time.perf_counter() - start
     start = time.perf_counter()
     data = problem.derive_weights(kind="data")
     data_time = time.perf_counter() - start
-    print(f"    derived weights: {fitted.description} ({fit_time:.1f} s); {data.description} "
-          f"({data_time:.2f} s)")
-    baseline = qc.check_plant_family(problem, None, case.perturbed_plants, delay=case.delay)
-    print(f"    without DOB: {baseline.stable_count}/{len(baseline.checks)} stable, worst d peak "
-          f"{baseline.worst_disturbance_peak:.4g}, worst n rms {baseline.worst_noise_rms:.4g}")
-    k = case.relative_degree
-    header = (f"  {'method':<24} {'n':>2} {'gamma(20)':>10} {'gamma(29)':>10} {'||W_T T||':>8} "
-              f"{'stable':>7} {'max|dT|':>7} {'|S| dB':>7} {'|1-Q|dB':>7} {'d peak':>7} "
-              f"{'n rms':>7} {'time':>6}")
-    for extra in (0, 2):
+    print(f"    weights: {fitted.description} ({fit_time:.1f} s); {data.description}")
+    header = (f"  {'route':<22} {'n':>2} {'gamma(20)':>10} {'/limit':>7} {'gamma(29)':>10} "
+              f"{'||W_T T||':>8}" + (f" {'stable':>7} {'max|dT|':>7}" if family and case else "")
+              + f" {'time':>6}")
+    for extra in extras:
         structure = qc.Structure(k + q + extra, k, q)
-        print(f"\n  {structure}")
-        print(header)
-        print("  " + "-" * (len(header) - 2))
+        print(f"\n  {structure}\n{header}\n  " + "-" * (len(header) - 2))
         runs = []
         if extra == 0:
-            runs.append(("binomial (29) fit", "binomial", dict(weights=fitted), fit_time))
-        runs.append(("hinf (29) fit", "hinf", dict(weights=fitted), fit_time))
+            runs.append(("binomial (29)", "binomial", dict(weights=fitted), fit_time))
+        runs += [("hinf (29)", "hinf", dict(weights=fitted), fit_time)]
         if extra > 0:
-            runs.append(("hinf (29) fit, reduced", "hinf", dict(weights=fitted, reduce_order=True),
-                         fit_time))
+            runs.append(("hinf (29) reduced", "hinf", dict(weights=fitted, reduce_order=True), fit_time))
+            runs.append(("hinf (20) reduced", "hinf", dict(formulation="direct", reduce_order=True), 0.0))
         runs += [
             ("socp (29) fit", "socp", dict(formulation="sufficient", weights=fitted), fit_time),
             ("socp (29) data", "socp", dict(formulation="sufficient", weights=data), data_time),
             ("socp (20)", "socp", {}, 0.0),
         ]
-        fit_design = None
         for label, method, options, extra_time in runs:
             start = time.perf_counter()
             try:
                 result = qc.design(problem, structure, method, **options)
             except qc.QconvexError as error:
-                print(f"  {label:<24} failed: {type(error).__name__}: {str(error)[:90]}")
+                print(f"  {label:<22} failed: {type(error).__name__}: {str(error)[:90]}")
                 continue
-            elapsed = time.perf_counter() - start + extra_time
-            row(label, problem, case, result, baseline, elapsed)
-            if label == "socp (29) fit":
-                fit_design = result
-        if fit_design is not None and extra > 0:  # n = k + q: no free numerator, same filter
-            poles = fit_design.details.poles
-            start = time.perf_counter()
-            result = qc.design(problem, structure, "socp", poles=poles)
-            row("socp (20) same poles", problem, case, result, baseline, time.perf_counter() - start)
+            print_row(label, result, limit, time.perf_counter() - start + extra_time,
+                      case if family else None, problem)
+    if limit is not None:
+        print_row("hinf (20) full order", limit.design, limit, limit.statistics.wall_time,
+                  case if family else None, problem)
 
 
-def main(argv: list[str]) -> None:
-    names = tuple(argv) or DEFAULT_CASES
-    print(__doc__.split("\n\n")[0])
-    for name in names:
-        run_case(name)
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("cases", nargs="*", default=list(CASE_NAMES) + list(USER_LOOPS))
+    parser.add_argument("--q", nargs="+", type=int, default=[0, 1])
+    parser.add_argument("--extra", nargs="+", type=int, default=[0, 2, 4])
+    parser.add_argument("--family", action="store_true", help="plant-family checks (built-in cases)")
+    options = parser.parse_args()
+    for name in options.cases:
+        for q in options.q:
+            run(name, q, tuple(options.extra), options.family)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()

@@ -61,6 +61,8 @@ from .closed_loop import (
     LoopStability,
     PlantCheck,
     PlantFamilyReport,
+    PlantSetDesign,
+    PlantSetProblem,
     Precondition,
     RobustStability,
     SimulationResult,
@@ -114,6 +116,8 @@ __version__ = "0.1.0"
 
 __all__ = [
     "ClosedLoopProblem",
+    "PlantSetProblem",
+    "PlantSetDesign",
     "ClosedLoopEvaluation",
     "ClosedLoopDesign",
     "Precondition",

@@ -31,7 +31,9 @@ Modules, one idea each (each builds only on those above it):
 * :mod:`.problem`: :class:`ClosedLoopProblem`, checked at construction;
 * :mod:`.evaluation`: the verified gamma of (20) (registered with :func:`qconvex.evaluate`);
 * :mod:`.design`: (20) directly or through (29) (registered with :func:`qconvex.design`);
-* :mod:`.plant_family`: robust stability against the real plant family with its delay.
+* :mod:`.plant_family`: robust stability against the real plant family with its delay;
+* :mod:`.plant_set`: :class:`PlantSetProblem`, (20) with one robust-stability row per
+  plant instead of a covering W_T (registered with :func:`qconvex.design`).
 
 The mathematics of Section 2 (what each equation asks and how it is computed) is
 summarised in ``docs/mathematics.md``.
@@ -63,6 +65,8 @@ from .plant_family import (
     low_frequency_attenuation,
     nyquist_unstable_poles,
 )
+from .plant_set import (PlantSetDesign, PlantSetEvaluation, PlantSetProblem, design_plant_set,
+                        evaluate_plant_set)
 from .problem import ClosedLoopProblem
 from .responses import (
     LoopFrequencyResponse,
@@ -147,4 +151,10 @@ __all__ = [
     "low_frequency_attenuation",
     "Attenuation",
     "nyquist_unstable_poles",
+    # designing against the plant set itself
+    "PlantSetProblem",
+    "PlantSetDesign",
+    "PlantSetEvaluation",
+    "design_plant_set",
+    "evaluate_plant_set",
 ]
