@@ -93,9 +93,6 @@ __all__ = ["DescriptorFilter", "RiccatiTest", "riccati_test", "RICCATI_NOISE", "
 #: Margins (relative smallest eigenvalue of U1'U2) below this are numerical noise:
 #: a thousand times the unit roundoff (measured noise at the optimum: 1e-16..1e-14).
 RICCATI_NOISE = 1e3 * np.finfo(float).eps
-#: Eigenvalues of the Hamiltonian pencil with |lambda| below this times the largest are
-#: "at the origin" (see ``_stable_subspace``).
-ORIGIN_TOLERANCE = 1e-8
 #: Negative margins down to -NEAR_KERNEL_BAND are checked for a near-kernel of X >= 0
 #: (forming X where cond(U1) allows) before they count as a rejection, and only a
 #: margin below it is a certain one.  Measured on the closed-loop rows of (20) (the
@@ -161,8 +158,8 @@ class RiccatiTest:
         ``certain`` is what makes gamma an upper bound).
     reason : str
         "feasible", "feedthrough condition", "imaginary-axis eigenvalues",
-        "X not positive semidefinite", "at the boundary", "unstable closed loop",
-        "eigenvalues at the origin" or "QZ reordering failed".
+        "X not positive semidefinite", "at the boundary", "unstable closed loop" or
+        "QZ reordering failed".
     margin : float
         lambda_min(U1'U2) / ||U1'U2|| (nan when the pencil test failed first).  A
         feasible verdict can have a margin inside the noise band when X has a
@@ -184,11 +181,7 @@ def _failure(gamma: float, reason: str, certain: bool, margin: float = math.nan)
 
 
 def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int, balance: bool):
-    """Balanced, compressed extended pencil; returns (U1, U2, stable count, at origin) or None.
-
-    ``at origin`` is True when the stable count is off by eigenvalues at the origin
-    only (see the note in the code): the verdict is then uncertain.
-    """
+    """Balanced, compressed extended pencil; returns (U1, U2, stable count) or None."""
     size = 2 * n + m
     scale = np.ones(size)
     if balance:
@@ -213,21 +206,11 @@ def _stable_subspace(h: NDArray, j: NDArray, n: int, m: int, balance: bool):
         return None
     with np.errstate(divide="ignore", invalid="ignore"):
         eigenvalues = alpha / beta
-    finite = np.isfinite(eigenvalues)
-    stable = int(np.sum(finite & (eigenvalues.real < 0.0)))
-    at_origin = False
-    if stable != n and np.any(finite):
-        # A pair of eigenvalues at the origin (an invariant zero at s = 0 of the plant:
-        # the closed-loop rows of (20) when L has more integrators than W_SD, so that
-        # W_SD S0 and W_T S0 both vanish at s = 0 and Q acts on neither row there) falls
-        # on either side of the axis by rounding: that count says nothing about gamma
-        size_scale = float(np.max(np.abs(eigenvalues[finite])))
-        origin = finite & (np.abs(eigenvalues) <= ORIGIN_TOLERANCE * size_scale)
-        at_origin = 0 < abs(stable - n) <= np.count_nonzero(origin)
+    stable = int(np.sum(np.isfinite(eigenvalues) & (eigenvalues.real < 0.0)))
     undo = 1.0 / scale[:size - m]
     u1 = z[:n, :n] * undo[:n, None]
     u2 = z[n:2 * n, :n] * undo[n:2 * n, None]
-    return u1, u2, stable, at_origin
+    return u1, u2, stable
 
 
 def _semidefinite_with_near_kernel(u1: NDArray, u2: NDArray) -> bool:
@@ -314,10 +297,8 @@ def _single_test(plant: PlantMatrices, central: bool, balance: bool, input_scale
     result = _stable_subspace(h, j, n, m, balance)
     if result is None:
         return _failure(plant.gamma, "QZ reordering failed", False)
-    u1, u2, stable, at_origin = result
+    u1, u2, stable = result
     if stable != n:
-        if at_origin:
-            return _failure(plant.gamma, "eigenvalues at the origin", False)
         return _failure(plant.gamma, "imaginary-axis eigenvalues", True)
     product = u1.T @ u2
     product = 0.5 * (product + product.T)

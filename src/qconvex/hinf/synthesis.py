@@ -115,6 +115,12 @@ INTERNAL_MODELS = ("integrators", "regularised")
 #: (joint, q = 0) and 0.9921, 0.9990, 0.9997 (joint, q = 1) for ratios 1e-2, 1e-3,
 #: 1e-4; 1e-5 gained below 1e-4 more.
 INTEGRATOR_ZERO_RATIO = 1e-4
+#: With integral factors added to W_C: lambda is at most this times mu, and otherwise
+#: REGULARISATION_RATIO times the lowest corner of the user's problem (not of the
+#: augmented one, whose lowest corner mu would put lambda at 1e-5 mu, 1e-9 of the
+#: crossing of W_TD, for no gain: the limits of (20) on the built-in loops came out the
+#: same to five digits with either).
+ADDED_REGULARISATION_RATIO = 1e-2
 #: delta of the relaxation that moves zeros at s = 0 common to W_A and W_B to -delta
 #: (see ``_relaxed_plant``), as a fraction of the lowest characteristic frequency: as
 #: delta -> 0 the relaxed optimum tends to the original one from above, but the
@@ -397,6 +403,7 @@ def setup_synthesis(
         else _frequency_scale(problem)
     added = q + 1 - _net_integrators(performance) if internal_model == "integrators" else 0
     mu = None
+    corners = problem.characteristic_frequencies()   # those of the user's problem
     if added > 0:
         # (10) turns the regularised integrators of W_C into the q + 1 zeros of 1 - Q at
         # s = 0: a W_C with fewer gets the missing ones as (s + mu) / s for the synthesis
@@ -404,8 +411,10 @@ def setup_synthesis(
         problem = _with_integral_factors(problem, added, mu)
         performance, robustness = rational_weights(problem)
     r = performance.integrators
-    corners = problem.characteristic_frequencies()
     lowest = float(corners[0]) if corners.size else w0
+    if mu is not None:
+        # the added factors (s + mu) / (s + lambda) need lambda well below mu
+        lowest = min(lowest, ADDED_REGULARISATION_RATIO / REGULARISATION_RATIO * mu)
     lam = _positive("regularisation", regularisation) if regularisation is not None \
         else REGULARISATION_RATIO * lowest
     performance_biproper = performance.excess == 0  # W_C(inf) != 0, integrators or not
