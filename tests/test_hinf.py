@@ -397,3 +397,19 @@ def test_gamma_bracket_is_only_a_starting_guess():
     free = design(problem, Structure(1, 1, 0), method="hinf")
     guided = design(problem, Structure(1, 1, 0), method="hinf", gamma_bracket=(1e-3, 2e-3))
     assert guided.claimed_gamma == pytest.approx(free.claimed_gamma, rel=1e-6)
+
+
+def test_a_reduction_cut_by_the_time_limit_is_a_time_limit_error(joint, monkeypatch):
+    """The thorough property profile on a loaded machine: with time_limit = 0.5 s the
+    deadline expired inside the reduction's scan before any candidate, and the route
+    said SolverError ("no reduced candidate meets ...") instead of the time limit."""
+    import qconvex.hinf.reduction as reduction
+    from qconvex.limits import DeadlineExpired
+
+    def expired(*args, **kwargs):
+        raise DeadlineExpired("time limit of 0.5 s reached")
+
+    monkeypatch.setattr(reduction, "fit_numerator", expired)
+    with pytest.raises(TimeLimitError, match="ended the order reduction") as caught:
+        design(joint.inner_loop_problem(0), Structure(4, 2, 0), method="hinf", reduce_order=True)
+    assert caught.value.status is Status.TIME_LIMIT and caught.value.bracket.lower > 0

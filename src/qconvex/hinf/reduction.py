@@ -276,6 +276,8 @@ def reduce_filter(problem: StackedProblem, full: FilterCoefficients, full_gamma:
     ------
     CandidateError
         If balanced truncation fails or no candidate could be built.
+    DeadlineExpired
+        If the deadline expired before the scan met a candidate.
     """
     w0 = full.frequency_scale
     truncated, hsv = balanced_denominator(full, structure.order, w0)
@@ -301,7 +303,8 @@ def reduce_filter(problem: StackedProblem, full: FilterCoefficients, full_gamma:
                     if value > 0.0:
                         screened.append((value, pole_set, float(alpha), weight, candidate))
     except DeadlineExpired:
-        pass
+        if not screened:
+            raise  # the time limit, not the reduction, ended the scan before any candidate
     if not screened:
         raise CandidateError(
             "no reduced candidate meets ||W_TD Q_r|| < 1 on the fit grid (pole sets "

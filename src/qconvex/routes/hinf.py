@@ -56,7 +56,7 @@ from ..hinf.internal_model import CandidateError
 from ..hinf.reduction import raise_order, reduce_filter
 from ..hinf.synthesis import (INTERNAL_MODELS, SearchSettings, SynthesisResult, setup_synthesis,
                               synthesize)
-from ..limits import Deadline
+from ..limits import Deadline, DeadlineExpired
 from ..problem import StackedProblem
 from ..results import GammaBracket, RouteDetails, SolverStatistics, Status
 from ..structure import Structure
@@ -294,6 +294,13 @@ class HinfRoute(Route):
                 raise SolverError(f"order reduction to {structure} failed: {error}",
                                   bracket=GammaBracket(gamma, result.certified_upper),
                                   status=Status.SOLVER_FAILED, statistics=statistics) from error
+            except DeadlineExpired as stop:
+                raise TimeLimitError(
+                    f"the time limit ended the order reduction to {structure} before it met a "
+                    f"candidate ({stop}); the full-order filter (order {coefficients.order}) "
+                    f"verified at gamma {gamma:.6g}: raise time_limit or use reduce_order=False",
+                    bracket=GammaBracket(gamma, result.certified_upper), status=Status.TIME_LIMIT,
+                    statistics=statistics) from stop
             hsv = reduced.hankel_singular_values
             pole_set, pole_scale = reduced.pole_set, reduced.pole_scale
             coefficients = reduced.filter
