@@ -23,7 +23,8 @@ X explicitly loses all accuracy.  Here X is never formed:
   relative to its norm, is the test's ``margin``: it is continuous in gamma and
   crosses zero linearly at the optimum (measured), so the verdict is reliable down
   to a margin of :data:`RICCATI_NOISE`.
-* A margin inside the noise band has two causes, told apart by cond(U1).  Near the
+* A margin inside the noise band (or a negative one above -:data:`NEAR_KERNEL_BAND`)
+  has two causes, told apart by cond(U1).  Near the
   optimum U1 is nearly singular (X blows up; cond(U1) grows like the inverse
   distance to the optimum) and the verdict is left open ("at the boundary").  But
   X >= 0 may also have a *near-kernel*: a state whose cost-to-go is zero to working
@@ -86,12 +87,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from .generalized_plant import PlantMatrices
 
-__all__ = ["DescriptorFilter", "RiccatiTest", "riccati_test", "RICCATI_NOISE",
+__all__ = ["DescriptorFilter", "RiccatiTest", "riccati_test", "RICCATI_NOISE", "NEAR_KERNEL_BAND",
            "TRUSTED_CONDITION", "NONCENTRAL_FRACTION"]
 
 #: Margins (relative smallest eigenvalue of U1'U2) below this are numerical noise:
 #: a thousand times the unit roundoff (measured noise at the optimum: 1e-16..1e-14).
 RICCATI_NOISE = 1e3 * np.finfo(float).eps
+#: Negative margins down to -NEAR_KERNEL_BAND are checked for a near-kernel of X >= 0
+#: (forming X where cond(U1) allows) before they count as a rejection, and only a
+#: margin below it is a certain one.  Measured on the closed-loop rows of (20) (the
+#: two-inertia joint, 16 states): feasible gammas at margins -1.7e-11 .. -3e-15, the
+#: first infeasible one at -4.8e-4; sqrt(unit roundoff) lies between by decades.
+NEAR_KERNEL_BAND = math.sqrt(np.finfo(float).eps)
 #: Largest cond(U1) at which X = U2 U1^-1 is formed to settle a margin inside the
 #: noise band: X is then accurate to about sqrt(unit roundoff) relative, far below
 #: the O(1) relative negative eigenvalue X has past the optimum.
@@ -298,8 +305,14 @@ def _single_test(plant: PlantMatrices, central: bool, balance: bool, input_scale
     size = float(np.linalg.norm(product, 2))
     margin = float(np.linalg.eigvalsh(product)[0] / size) if size > 0 else 0.0
     if margin <= -RICCATI_NOISE:
-        return _failure(plant.gamma, "X not positive semidefinite", True, margin)
-    if margin < RICCATI_NOISE and not _semidefinite_with_near_kernel(u1, u2):
+        # past the optimum lambda_min(U1'U2) is of the order of -||U1'U2||; a small
+        # negative margin may be a near-kernel of X >= 0 instead (measured: -1.7e-11 on
+        # the 16-state closed-loop rows of (20), cond(U1) = 256, X >= 0 to its accuracy)
+        near_kernel = margin > -NEAR_KERNEL_BAND and _semidefinite_with_near_kernel(u1, u2)
+        if not near_kernel:
+            return _failure(plant.gamma, "X not positive semidefinite", margin <= -NEAR_KERNEL_BAND,
+                            margin)
+    elif margin < RICCATI_NOISE and not _semidefinite_with_near_kernel(u1, u2):
         return _failure(plant.gamma, "at the boundary", False, margin)
     g = -np.linalg.solve(r, b.T @ u2 + s.T @ u1)
     g_w, g_u = g[0:1], g[1:2]

@@ -56,8 +56,8 @@ from ..hinf.internal_model import CandidateError
 from ..hinf.reduction import raise_order, reduce_filter
 from ..hinf.synthesis import (INTERNAL_MODELS, SearchSettings, SynthesisResult, setup_synthesis,
                               synthesize)
-from ..limits import Deadline
-from ..problem import InnerLoopProblem
+from ..limits import Deadline, DeadlineExpired
+from ..problem import StackedProblem
 from ..results import GammaBracket, RouteDetails, SolverStatistics, Status
 from ..structure import Structure
 from .base import Route, RouteOutcome
@@ -211,6 +211,7 @@ class HinfRoute(Route):
 
     name: ClassVar[str] = "hinf"
     needs_rational_weights: ClassVar[bool] = True
+    solves_closed_loop: ClassVar[bool] = True
     pseudo_plant: object = None
     pseudo_plant_pole: float | None = None
     regularisation: float | None = None
@@ -267,7 +268,7 @@ class HinfRoute(Route):
             max_backoff_steps=self.max_backoff_steps, acceptance=self.acceptance,
         )
 
-    def synthesize(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> SynthesisResult:
+    def synthesize(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> SynthesisResult:
         """Run the synthesis (without reduction); see :func:`qconvex.hinf.synthesis.synthesize`."""
         setup = setup_synthesis(
             problem, structure, pseudo_plant=self.pseudo_plant,
@@ -277,7 +278,7 @@ class HinfRoute(Route):
         )
         return synthesize(problem, setup, self.settings(), deadline, self.certify_upper)
 
-    def solve(self, problem: InnerLoopProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
+    def solve(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> RouteOutcome:
         """Synthesise, verify, optionally reduce; see the module docstring."""
         result = self.synthesize(problem, structure, deadline)
         best = result.best
@@ -308,6 +309,13 @@ class HinfRoute(Route):
                 raise SolverError(f"order reduction to {structure} failed: {error}",
                                   bracket=GammaBracket(gamma, result.certified_upper),
                                   status=Status.SOLVER_FAILED, statistics=statistics) from error
+            except DeadlineExpired as stop:
+                raise TimeLimitError(
+                    f"the time limit ended the order reduction to {structure} before it met a "
+                    f"candidate ({stop}); the full-order filter (order {coefficients.order}) "
+                    f"verified at gamma {gamma:.6g}: raise time_limit or use reduce_order=False",
+                    bracket=GammaBracket(gamma, result.certified_upper), status=Status.TIME_LIMIT,
+                    statistics=statistics) from stop
             hsv = reduced.hankel_singular_values
             pole_set, pole_scale = reduced.pole_set, reduced.pole_scale
             coefficients = reduced.filter
