@@ -73,7 +73,8 @@ def test_closed_loop_option_errors_are_qconvex_errors():
                                 0.05 * (s / 10 + 1) / (s / 2000 + 1), integral_weight(1, 1.0))
     with pytest.raises(qconvex.InvalidOptionError, match="formulation must be one of"):
         design(problem, Structure(4, 2, 1), "socp", formulation="paper")
-    with pytest.raises(qconvex.InvalidOptionError, match="only method='socp' solves \\(20\\) directly"):
+    with pytest.raises(qconvex.InvalidOptionError,
+                       match=r"method 'binomial' goes through \(29\): use formulation='sufficient'"):
         design(problem, Structure(4, 2, 1), "binomial", formulation="direct")
 
 
@@ -219,6 +220,14 @@ def test_a_design_reports_the_structure_of_the_filter_it_returns(full_order_hinf
     assert f"Omega(n=5, k=2, q=1) (n = 5 not honoured: the filter has order {order})" in summary
     restored = qconvex.design_from_json(result.to_json())
     assert restored.structure == result.structure and restored.requested_structure == Structure(5, 2, 1)
+
+
+def test_a_direct_hinf_design_of_20_reports_the_order_of_its_filter():
+    s = control.tf("s")
+    problem = ClosedLoopProblem(1 / s**2, (20 * s + 100) / (s / 200 + 1),
+                                0.05 * (s / 10 + 1) / (s / 2000 + 1), integral_weight(1, 1.0))
+    result = design(problem, Structure(3, 2, 1), "hinf", formulation="direct")
+    assert result.structure.order == result.coefficients.order > 3
 
 
 def test_tables_and_legends_show_the_order_of_the_returned_filter(full_order_hinf):

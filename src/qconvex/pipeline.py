@@ -50,7 +50,7 @@ from .routes.socp import SocpRoute
 from .structure import Structure
 
 __all__ = ["design", "ROUTES", "available_methods", "canonical_method", "route_class", "make_route",
-           "run_route", "returned_structure", "register_designer", "Designer"]
+           "run_route", "returned_structure", "register_designer", "problem_types", "Designer"]
 
 #: A designer of a problem family: ``designer(problem, structure, method, **options)``.
 Designer = Callable[..., Any]
@@ -216,6 +216,19 @@ def register_designer(problem_type: type, designer: Designer) -> None:
     :mod:`qconvex.sampled.design`), so that this module need not know them.
     """
     _FAMILIES[problem_type] = designer
+
+
+def problem_types() -> tuple[type, ...]:
+    """The problem types :func:`design` accepts: InnerLoopProblem and the registered
+    families (:func:`register_designer`), in registration order.
+
+    Examples
+    --------
+    >>> import qconvex
+    >>> qconvex.InnerLoopProblem in problem_types() and qconvex.ClosedLoopProblem in problem_types()
+    True
+    """
+    return (InnerLoopProblem, *_FAMILIES)
 
 
 def _designer(problem: object) -> Designer | None:

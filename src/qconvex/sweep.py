@@ -82,7 +82,8 @@ class SweepSpec:
     problems : str, problem, callable, or a sequence or mapping of them
         Built-in case names (:data:`qconvex.cases.CASE_NAMES`), problem objects
         (InnerLoopProblem, ClosedLoopProblem, SampledProblem) or problem factories
-        (functions of named parameters returning a problem; see the module notes).
+        (functions of named parameters returning a problem; see the module notes); any
+        other problem type :func:`qconvex.design` accepts (PlantSetProblem) works too.
         A mapping gives the names shown in the table; otherwise a case is named by
         itself, a factory by its ``__name__`` and an object by its type and position.
     methods : tuple of str
@@ -185,23 +186,27 @@ def smallest_relative_degree(problem: Any) -> int:
 
 
 def _problem_types() -> tuple[type, ...]:
-    from .closed_loop import ClosedLoopProblem
-    from .problem import InnerLoopProblem
-    from .sampled import SampledProblem
+    import qconvex.closed_loop  # noqa: F401 - registers its problem types
+    import qconvex.sampled  # noqa: F401
+    from .pipeline import problem_types
 
-    return InnerLoopProblem, ClosedLoopProblem, SampledProblem
+    return problem_types()
 
 
 def problem_kind(problem: Any) -> str:
-    """"(29)", "(20)" or "(29) sampled": the problem a row's gamma is of."""
+    """"(29)", "(20)" or "(29) sampled": the problem a row's gamma is of (for another
+    registered problem type, its class name)."""
     from .closed_loop import ClosedLoopProblem
+    from .problem import InnerLoopProblem
     from .sampled import SampledProblem
 
     if isinstance(problem, ClosedLoopProblem):
         return KIND_CLOSED
     if isinstance(problem, SampledProblem):
         return KIND_SAMPLED
-    return KIND_INNER
+    if isinstance(problem, InnerLoopProblem):
+        return KIND_INNER
+    return type(problem).__name__
 
 
 def problem_sources(problems: ProblemLike) -> tuple[ProblemSource, ...]:
@@ -487,14 +492,17 @@ def run_job(job: SweepJob) -> SweepRow:
                         error=f"{type(error).__name__}: {error}",
                         warnings=len(getattr(statistics, "warnings", ()) or ()))
     norm = getattr(result, "robustness_norm", None)
-    if kind == KIND_CLOSED:
-        norm = result.robust_stability_norm
+    if kind != KIND_INNER and kind != KIND_SAMPLED:
+        norm = getattr(result, "robust_stability_norm", None)
+        if isinstance(norm, tuple):  # one per plant of a plant set: the largest
+            norm = max(norm) if norm else None
+    statistics = result.statistics
     return SweepRow(
         **base, kind=kind, order=order, relative_degree=k, gamma=result.gamma,
-        claimed_gamma=result.claimed_gamma, robustness_norm=_nan(norm),
-        result_order=float(result.coefficients.order), status=result.status.value,
-        n_solves=result.statistics.n_solves, wall_time=result.statistics.wall_time,
-        warnings=len(result.statistics.warnings),
+        claimed_gamma=getattr(result, "claimed_gamma", None), robustness_norm=_nan(norm),
+        result_order=float(getattr(result, "structure", Structure(order, k, q)).order),
+        status=statistics.status.value, n_solves=statistics.n_solves,
+        wall_time=statistics.wall_time, warnings=len(getattr(statistics, "warnings", ())),
     )
 
 
