@@ -48,6 +48,15 @@ SAMPLES_PER_DECADE = 8
 #: the axis), so the certified gamma of (29) came out 1e-3 too high; the missed
 #: peak's nearest samples were 2e-3 below the best one.
 POLISH_WINDOW = 1e-2
+#: Bound on the Newton steps of :func:`_polish_many` per peak.  From a sample within
+#: one step of a smooth peak the steps converge quadratically: measured on the rows
+#: of the built-in cases (n <= 8), 3-6 steps to |dx| < ``POLISH_STEP_TOLERANCE``.
+POLISH_STEPS = 30
+#: Newton steps (in x = log w) below which a peak counts as polished: the gain is
+#: then stationary to about |g''| dx^2 / g ~ 1e-18 relative, far below NORM_TOLERANCE.
+POLISH_STEP_TOLERANCE = 1e-9
+#: Quarterings of a Newton step that did not raise the gain, before that peak stops.
+POLISH_BACKTRACKS = 6
 
 
 @dataclass(frozen=True)
@@ -202,10 +211,14 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
     # ill-conditioned (see POLISH_WINDOW).
     sampled = gains[-grid.size:]
     interior = np.flatnonzero((sampled[1:-1] >= sampled[:-2]) & (sampled[1:-1] >= sampled[2:])) + 1
-    for index in interior[sampled[interior] >= (1.0 - POLISH_WINDOW) * gains[best]]:
-        peak, where = _polish(system, float(grid[index]), tol)
-        if peak > value:
-            value, frequency = peak, where
+    chosen = interior[sampled[interior] >= (1.0 - POLISH_WINDOW) * gains[best]]
+    polished = math.nan
+    if chosen.size:
+        peaks, wheres = _polish_many(system, grid[chosen], tol)
+        top = int(np.argmax(peaks))
+        if peaks[top] > value:
+            value, frequency = float(peaks[top]), float(wheres[top])
+            polished = frequency
     if d_norm > value:
         value, frequency = d_norm, math.inf
     # First a coarse level (well conditioned even when the value is sigma_max(D)),
@@ -220,16 +233,19 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
             if not gains[best] > value:
                 break
             value, frequency = float(gains[best]), float(points[best])
-    if 0.0 < frequency < math.inf:
-        # The Hamiltonian cannot resolve a flat peak to 1e-10: polish the value.
-        peak, where = _polish(system, frequency, tol)
-        if peak > value:
-            value, frequency = peak, where
+    if 0.0 < frequency < math.inf and frequency != polished:
+        # The Hamiltonian cannot resolve a flat peak to 1e-10: polish the value
+        # (a frequency that is already a polished peak is not polished twice).
+        peaks, wheres = _polish_many(system, np.array([frequency]), tol)
+        if peaks[0] > value:
+            value, frequency = float(peaks[0]), float(wheres[0])
     return value, frequency
 
 
 def _polish(system: Realization, frequency: float, tol: float) -> tuple[float, float]:
-    """The largest gain found by a bounded search over one sample step around ``frequency``."""
+    """The largest gain found by a bounded scalar search over one sample step around
+    ``frequency`` (the reference of :func:`_polish_many`, and its fallback for systems
+    with several inputs and several outputs)."""
     centre, width = math.log(frequency), math.log(10.0) / SAMPLES_PER_DECADE
     result = scipy.optimize.minimize_scalar(
         lambda x: -float(_gains(system, np.array([math.exp(x)]))[0]),
@@ -237,6 +253,85 @@ def _polish(system: Realization, frequency: float, tol: float) -> tuple[float, f
         options={"xatol": tol},
     )
     return float(-result.fun), float(math.exp(result.x))
+
+
+def _polish_many(system: Realization, frequencies: NDArray[np.float64],
+                 tol: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The largest gains found near several frequencies at once, and where.
+
+    For a system with one input or one output, sigma_max(G(jw))^2 = g(w) is the sum
+    of |G_i(jw)|^2, a smooth function whose first two derivatives in x = log w follow
+    from the resolvent R = (jw I - A)^-1 (dG/dw = -j C R^2 B, d2G/dw2 = -2 C R^3 B).
+    Every peak takes safeguarded Newton steps on dg/dx = 0 inside one sample step
+    (ln 10 / ``SAMPLES_PER_DECADE``) around its start, all peaks in one batched
+    evaluation per step: a trial is kept only where the gain rose, and otherwise the
+    step is quartered.  Each value returned is a gain evaluated at the frequency
+    returned (attained, never extrapolated) and at least the gain at the start.
+    Systems with several inputs and outputs use the scalar search :func:`_polish`.
+    """
+    frequencies = np.asarray(frequencies, dtype=float)
+    p, m = system.d.shape
+    if system.n_states == 0 or min(p, m) > 1:
+        found = [_polish(system, float(w), tol) for w in frequencies]
+        return np.array([v for v, _ in found]), np.array([w for _, w in found])
+    width = math.log(10.0) / SAMPLES_PER_DECADE
+    centre = np.log(frequencies)
+    low, high = centre - width, centre + width
+    x = centre.copy()
+    g, gx, gxx = _log_derivatives(system, x)
+    best_g, best_x = g.copy(), x.copy()
+    step = np.zeros_like(x)
+    active = np.ones(x.size, dtype=bool)
+    for _ in range(POLISH_STEPS):
+        newton = np.where(gxx < 0.0, -gx / np.where(gxx < 0.0, gxx, -1.0),
+                          np.sign(gx) * width / 4.0)
+        step = np.where(active, np.clip(newton, low - x, high - x), 0.0)
+        active &= np.abs(step) > POLISH_STEP_TOLERANCE
+        if not np.any(active):
+            break
+        for _ in range(POLISH_BACKTRACKS):
+            trial = np.where(active, x + step, x)
+            tg, tgx, tgxx = _log_derivatives(system, trial)
+            better = active & (tg >= g) & np.isfinite(tg)
+            x = np.where(better, trial, x)
+            g, gx, gxx = (np.where(better, tg, g), np.where(better, tgx, gx),
+                          np.where(better, tgxx, gxx))
+            rose = better & (g > best_g)
+            best_g, best_x = np.where(rose, g, best_g), np.where(rose, x, best_x)
+            pending = active & ~better
+            if not np.any(pending):
+                break
+            step = np.where(pending, step / 4.0, 0.0)
+            active &= ~pending | (np.abs(step) > POLISH_STEP_TOLERANCE)
+        else:
+            active &= ~pending
+    where = np.exp(best_x)
+    # the value is the gain evaluated (SVD) at the frequency returned: attained
+    return _gains(system, where), where
+
+
+def _log_derivatives(system: Realization, x: NDArray[np.float64]
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """g = sum |G(jw)|^2 and dg/dx, d2g/dx2 at w = exp(x) (one input or one output)."""
+    w = np.exp(x)
+    n = system.n_states
+    shifted = 1j * w[:, None, None] * np.eye(n) - system.a
+    with np.errstate(all="ignore"):
+        resolvent = np.linalg.inv(shifted)
+        first = resolvent @ system.b
+        second = resolvent @ first
+        third = resolvent @ second
+        response = system.c @ first + system.d
+        d1 = -1j * (system.c @ second)
+        d2 = -2.0 * (system.c @ third)
+        g = np.sum(np.abs(response) ** 2, axis=(1, 2))
+        gw = 2.0 * np.sum((np.conj(response) * d1).real, axis=(1, 2))
+        gww = 2.0 * np.sum(np.abs(d1) ** 2 + (np.conj(response) * d2).real, axis=(1, 2))
+    # chain rule for x = log w: d/dx = w d/dw
+    gx = w * gw
+    gxx = w * gw + w**2 * gww
+    bad = ~(np.isfinite(g) & np.isfinite(gx) & np.isfinite(gxx))
+    return np.where(bad, 0.0, g), np.where(bad, 0.0, gx), np.where(bad, 0.0, gxx)
 
 
 def _level_candidates(system: Realization, level: float) -> NDArray[np.float64]:

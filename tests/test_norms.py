@@ -1,0 +1,107 @@
+"""The vectorised peak polish of :mod:`qconvex.norms` against the scalar search and dense grids.
+
+The polish raises a sampled peak of sigma_max(G(jw)) to the local maximum; its value
+must be a gain attained at the frequency it returns, never below the start, and as
+high as the bounded scalar search (Brent) and a dense grid over the same window find.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from qconvex import Structure
+from qconvex.cases import load_case
+from qconvex.families import classical_filter
+from qconvex.evaluation import _performance_realization, _robustness_realization
+from qconvex.norms import SAMPLES_PER_DECADE, _gains, _polish, _polish_many, hinf_norm
+from qconvex.realization import companion, stack_outputs
+from qconvex.qfilter import as_filter_coefficients
+
+#: (case, q, family, bandwidth as a multiple of the case's middle characteristic frequency)
+CASES = [("two_inertia_joint", 1, "binomial", 0.3), ("hdd_nss_v1", 2, "butterworth", 1.0),
+         ("hdd_fpw", 0, "bessel", 3.0), ("rotary_flexible_link", 1, "binomial", 0.5)]
+
+
+def _rows(case: str, q: int, family: str, factor: float):
+    """The two rows of (29) (scaled realisations), their stack and Q of a classical filter."""
+    problem = load_case(case).inner_loop_problem(q)
+    corners = problem.characteristic_frequencies()
+    bandwidth = factor * float(np.sqrt(corners[0] * corners[-1]))
+    coefficients = as_filter_coefficients(classical_filter(family, Structure(2 + q, 2, q), bandwidth))
+    w0 = coefficients.frequency_scale
+    j0 = q + 1
+    performance = _performance_realization(problem.performance, coefficients, w0, j0)
+    robustness = _robustness_realization(problem, coefficients, w0)
+    return [robustness, performance, stack_outputs([performance.scale_outputs([0.01]), robustness]),
+            coefficients.q_realization(w0)]
+
+
+def _window_peaks(system) -> np.ndarray:
+    """Local maxima of the gain on a log grid of SAMPLES_PER_DECADE points per decade."""
+    grid = np.logspace(-4, 4, 8 * SAMPLES_PER_DECADE + 1)
+    gains = _gains(system, grid)
+    inner = np.flatnonzero((gains[1:-1] >= gains[:-2]) & (gains[1:-1] >= gains[2:])) + 1
+    return grid[inner]
+
+
+@pytest.mark.parametrize("case, q, family, factor", CASES)
+def test_polish_many_matches_scalar_search_and_dense_grid(case, q, family, factor) -> None:
+    peaks = 0
+    for system in _rows(case, q, family, factor):
+        starts = _window_peaks(system)
+        if starts.size == 0:
+            continue
+        values, where = _polish_many(system, starts, 1e-10)
+        # attained: the value is the gain at the frequency returned
+        np.testing.assert_array_equal(values, _gains(system, where))
+        assert np.all(values >= _gains(system, starts))
+        width = math.log(10.0) / SAMPLES_PER_DECADE
+        for start, value, found in zip(starts, values, where):
+            assert abs(math.log(found / start)) <= width * (1 + 1e-12)
+            scalar, _ = _polish(system, float(start), 1e-10)
+            # the local maximum nearest the start: Brent may find another one in the
+            # window, so compare with a dense grid between the start's neighbours
+            dense = np.exp(np.linspace(math.log(start) - width, math.log(start) + width, 20001))
+            gains = _gains(system, dense)
+            local = _nearest_local_max(gains, dense, start)
+            assert value >= local * (1 - 1e-12), (value, local)
+            if abs(scalar - local) <= 1e-9 * local:
+                assert value >= scalar * (1 - 1e-12), (value, scalar)
+            peaks += 1
+    assert peaks >= 2
+
+
+def _nearest_local_max(gains: np.ndarray, grid: np.ndarray, start: float) -> float:
+    """The dense-grid value of the local maximum reached by climbing from ``start``."""
+    index = int(np.argmin(np.abs(grid - start)))
+    while True:
+        left = gains[index - 1] if index > 0 else -np.inf
+        right = gains[index + 1] if index < gains.size - 1 else -np.inf
+        if gains[index] >= left and gains[index] >= right:
+            return float(gains[index])
+        index = index - 1 if left > right else index + 1
+
+
+def test_polish_many_at_a_closed_form_peak() -> None:
+    """|G(jw)| of w_n^2 / (s^2 + 2 zeta w_n s + w_n^2) peaks at w_n sqrt(1 - 2 zeta^2)."""
+    zeta, wn = 0.05, 3.0
+    system = companion([wn**2], [wn**2, 2 * zeta * wn, 1.0])
+    peak = 1.0 / (2 * zeta * math.sqrt(1 - zeta**2))
+    where = wn * math.sqrt(1 - 2 * zeta**2)
+    values, found = _polish_many(system, np.array([where * 1.2, where / 1.1]), 1e-10)
+    np.testing.assert_allclose(values, peak, rtol=1e-13)
+    np.testing.assert_allclose(found, where, rtol=1e-6)
+    assert hinf_norm(system).value == pytest.approx(peak, rel=1e-12)
+
+
+def test_polish_many_falls_back_to_the_scalar_search_for_mimo() -> None:
+    single = companion([2.0], [2.0, 0.3, 1.0])
+    mimo = stack_outputs([single, single])
+    mimo = type(mimo)(mimo.a, np.hstack([mimo.b, 0.5 * mimo.b]), mimo.c,
+                      np.zeros((2, 2)))
+    values, where = _polish_many(mimo, np.array([1.3]), 1e-10)
+    scalar, at = _polish(mimo, 1.3, 1e-10)
+    assert values[0] == scalar and where[0] == at
