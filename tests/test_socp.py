@@ -176,8 +176,10 @@ def test_failed_solves_return_a_bracket() -> None:
                bandwidth=20.0, solver_max_iterations=1)
     assert info.value.status is Status.STALLED
     assert info.value.bracket is not None and info.value.bracket.lower == 0.0
+    # one cone program per grid decides the fixed-pole optimum (max_solves bounds the
+    # gamma search that backs it up), so the refinement rounds are what can run out
     limited = design(problem_for(1), Structure(6, 2, 1), method="socp", poles="binomial",
-                     bandwidth=40.0, max_solves=2)
+                     bandwidth=40.0, max_refinements=3)
     assert limited.status is not Status.CONVERGED
     assert limited.gamma > 0
 

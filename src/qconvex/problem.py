@@ -111,14 +111,24 @@ class StackedProblem:
 
         The nonzero pole and zero magnitudes of the weights and the frequencies
         where each weight crosses 0 dB; for frequency data, the data's range.
+
+        Computed once per problem (the 0 dB crossings are found by root finding,
+        about 1 ms per weight, and the searches ask for them at every grid they
+        build) and returned as a fresh copy.
         """
-        values: list[float] = []
-        for weight in self._weights():
-            values.extend(weight.corner_frequencies.tolist())
-            if not weight.is_frequency_data:
-                values.extend(_unit_crossings(weight))
-        result = np.unique(np.asarray(values, dtype=float))
-        return result[np.isfinite(result) & (result > 0)]
+        memo = getattr(self, "__dict__", None)
+        cached = None if memo is None else memo.get("_characteristic_frequencies")
+        if cached is None:
+            values: list[float] = []
+            for weight in self._weights():
+                values.extend(weight.corner_frequencies.tolist())
+                if not weight.is_frequency_data:
+                    values.extend(_unit_crossings(weight))
+            result = np.unique(np.asarray(values, dtype=float))
+            cached = result[np.isfinite(result) & (result > 0)]
+            if memo is not None:
+                memo["_characteristic_frequencies"] = cached
+        return cached.copy()
 
     def frequency_band(self, decades: float = 2.0) -> tuple[float, float]:
         """A band covering the characteristic frequencies with ``decades`` of margin.

@@ -53,9 +53,10 @@ from ..problem import StackedProblem
 from ..qfilter import FilterCoefficients
 from ..results import Status
 from .frequency_data import AffineRows, affine_rows, apply_step
-from .gamma_search import GammaSearchSettings, search_gamma
+from .direct import maximise_gamma
+from .gamma_search import GammaSearchSettings
 from .parametrization import ScaledFilter
-from .socp import SolverSettings, solve_peak
+from .socp import SolverSettings
 
 __all__ = ["FixedPoleSettings", "FixedPoleResult", "design_fixed_poles", "base_grid"]
 
@@ -90,6 +91,12 @@ class FixedPoleSettings:
         Tolerance and limits of each gamma search.
     solver : SolverSettings
         Limits of each cone solve.
+    screen : bool
+        Screening only: the refinement stops at the base grid and its fine windows
+        (numpy), without the continuous evaluator; ``verified_gamma`` is then the
+        smallest gamma found on them (an upper bound on the filter's certified gamma)
+        and ``certified`` is False.  For ranking the candidates of a search before the
+        few that can win are certified.
     """
 
     cone_form: str = "stacked"
@@ -102,6 +109,7 @@ class FixedPoleSettings:
     max_added: int = 8
     search: GammaSearchSettings = GammaSearchSettings()
     solver: SolverSettings = SolverSettings()
+    screen: bool = False
 
 
 @dataclass(frozen=True)
@@ -286,6 +294,7 @@ def design_fixed_poles(
                          np.zeros(structure.free_coefficients))
     cone_form = settings.cone_form
     certify = not problem.is_frequency_data
+    continuous = certify and not settings.screen
     if not domain_of(problem).is_stable(start.poles()):
         # only possible in a domain whose stable region is bounded (a sampled problem's
         # delta-disc, e.g. a family bandwidth beyond 2 / Ts): no filter to design
@@ -327,12 +336,8 @@ def design_fixed_poles(
         probe = lower * (1.0 - tol)
         if best_y is not None:
             lower = active_rows.achieved_gamma(best_y, cone_form)
-        search = search_gamma(
-            lambda g: solve_peak(active_rows, g, settings.solver, cone_form,
-                                 time_limit=deadline.remaining()),
-            lambda y: active_rows.achieved_gamma(y, cone_form),
-            settings.search, deadline, lower=lower, best=best_y, upper=upper, probe=probe,
-        )
+        search = maximise_gamma(active_rows, settings.solver, settings.search, cone_form,
+                                deadline, lower=lower, best=best_y, upper=upper, probe=probe)
         n_solves += search.n_solves
         n_iterations += search.n_iterations
         outcomes += search.outcomes
@@ -358,8 +363,17 @@ def design_fixed_poles(
             centres = local_minima(ratios, np.inf, settings.max_added)
             window_w, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
             new = window_w[window_r < threshold]
+        if new.size == 0 and certify and not continuous:
+            # screening: the last round's windows are checked too, not certified
+            centres = local_minima(ratios, np.inf, settings.max_added)
+            _, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
+            screened = min(float(np.min(ratios)), float(np.min(window_r, initial=np.inf)))
+            if best is None or screened > best[0]:
+                best = (screened, gridded, candidate, coefficients)
+            status, message = search.status, search.message or "screened on the base grid"
+            break
         if new.size == 0:
-            if certify:
+            if continuous:
                 verified, binding, _ = continuous_gamma(problem, coefficients, cone_form)
             else:
                 verified, binding = float(np.min(ratios)), []
@@ -392,7 +406,7 @@ def design_fixed_poles(
         if status is Status.CONVERGED:
             status = Status.STALLED
     verified, gridded, candidate, coefficients = best
-    if structure.free_coefficients == 0 and certify and coefficients is None \
+    if structure.free_coefficients == 0 and continuous and coefficients is None \
             and status is Status.STALLED:
         # the poles fix the whole filter: a failed cone solve says nothing about it
         # (Clarabel AlmostSolved on a one-variable program, FAILURES.md #14), the
@@ -406,6 +420,6 @@ def design_fixed_poles(
         filter=candidate, coefficients=coefficients, verified_gamma=verified,
         gridded_gamma=gridded, upper=upper, active_grid=frequencies, base_grid_size=int(omega.size),
         n_solves=n_solves, n_iterations=n_iterations, n_refinements=rounds, status=status,
-        message=message, certified=certify, outcomes=tuple(outcomes),
+        message=message, certified=continuous, outcomes=tuple(outcomes),
     )
 

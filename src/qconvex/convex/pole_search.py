@@ -67,11 +67,11 @@ from ..results import Status
 from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
                           continuous_gamma)
 from .frequency_data import affine_rows, apply_step
-from .gamma_search import GammaSearchSettings, search_gamma
+from .direct import maximise_gamma
+from .gamma_search import GammaSearchSettings
 from .parametrization import ScaledFilter, orthonormal_transform
 from .pole_gradient import filter_at, linearised_rows
 from .pole_parameters import KINDS, PoleParameters
-from .socp import solve_peak
 
 __all__ = ["PoleSearchSettings", "PoleSearch", "search_poles"]
 
@@ -219,12 +219,8 @@ class _Search:
             rows = affine_rows(self.problem, start, active)
             transform = rows.conditioning_transform()
             rows_t = rows.transformed(transform)
-            result = search_gamma(
-                lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
-                                     time_limit=self.deadline.remaining()),
-                lambda y: rows_t.achieved_gamma(y, cone_form), self.exact, self.deadline,
-                probe=probe,
-            )
+            result = maximise_gamma(rows_t, self.settings.solver, self.exact, cone_form,
+                                    self.deadline, probe=probe)
             self.solves += result.n_solves
             self.iterations += result.n_iterations
             if result.best is None or not result.lower > 0.0:
@@ -288,12 +284,9 @@ class _Search:
         rows_t = rows.transformed(transform)
         ball = (np.eye(rows_t.n_variables)[:m], radius)
         cone_form = self.settings.cone_form
-        result = search_gamma(
-            lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
-                                 time_limit=self.deadline.remaining(), ball=ball),
-            lambda y: rows_t.achieved_gamma(y, cone_form), self.model, self.deadline,
-            lower=point.gamma, best=np.zeros(rows_t.n_variables),
-        )
+        result = maximise_gamma(rows_t, self.settings.solver, self.model, cone_form,
+                                self.deadline, lower=point.gamma,
+                                best=np.zeros(rows_t.n_variables), ball=ball)
         self.solves += result.n_solves
         self.iterations += result.n_iterations
         upper = math.inf if result.upper is None else result.upper

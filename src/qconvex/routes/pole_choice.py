@@ -42,6 +42,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -288,10 +289,39 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
             f"relax {problem.WEIGHT_LABELS[1]}",
             bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
         )
-    # best verified gamma first; the sort is stable, so ties keep the order above
+    # best gamma first; the sort is stable, so ties keep the order above
     starts.sort(key=lambda start: -start.result.verified_gamma)
-    return _refine(starts[:options.pole_starts], options, problem, deadline, settings, solves,
+    chosen, spent = _certify_starts(starts[:options.pole_starts], options, problem, deadline)
+    solves += spent
+    chosen.sort(key=lambda start: -start.result.verified_gamma)
+    return _refine(chosen, options, problem, deadline, settings, solves,
                    hinf_gamma, hinf_note, limit_upper, options.number_of_updates())
+
+
+def _certify_starts(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
+                    deadline: Deadline) -> tuple[list[_Start], int]:
+    """The screened starts (scan designs checked on the base grid only) certified.
+
+    The scans rank their bandwidths by the gamma on the base grid and its fine
+    windows (:attr:`FixedPoleSettings.screen`): one exact evaluation per scan point
+    cost more than its cone solves (measured on the two-inertia joint, Omega(5, 2, 1):
+    36 evaluations, 1.2 of 2.7 s).  Only the starts the pole search refines are
+    certified here, on the grid their screening found.  Returns (the starts with
+    certified designs, cone solves spent); a start whose certification finds no
+    filter is dropped unless it is the only one.
+    """
+    certified, solves = [], 0
+    settings = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    for start in starts:
+        if start.result.certified or problem.is_frequency_data:
+            certified.append(start)
+            continue
+        result = design_fixed_poles(problem, start.result.filter, settings, deadline,
+                                    active=start.result.active_grid)
+        solves += result.n_solves
+        if result.coefficients is not None and result.verified_gamma > 0.0:
+            certified.append(dataclasses.replace(start, result=result))
+    return (certified or starts[:1]), solves
 
 
 def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
@@ -423,7 +453,9 @@ def _reduced_start(options: ConvexRouteOptions, problem: StackedProblem, structu
             np.array([-start_poles.threshold], dtype=complex)
     else:
         shape = drop_fastest(start_poles.slow_poles, n)
-    loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    loose = dataclasses.replace(
+        options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE)),
+        screen=not refine)
     search = scale_search(problem, structure, shape, loose, deadline, options.scan_points,
                           REDUCED_SCALE_RANGE, SCAN_TOLERANCE, refine=refine)
     if search.result is None or search.result.coefficients is None:
@@ -441,7 +473,9 @@ def _family_starts(options: ConvexRouteOptions, problem: StackedProblem, structu
     starts of the families that admit a filter, cone solves spent).
     """
     families = (options.poles,) if isinstance(options.poles, str) else options.families
-    loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    loose = dataclasses.replace(
+        options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE)),
+        screen=not refine)
     starts = []
     solves = 0
     for name in families:
