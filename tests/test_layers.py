@@ -73,6 +73,7 @@ LAYERS: dict[str, int] = {
     # L5 the entry point
     "qconvex.pipeline": 5,
     "qconvex.physical_limit": 5,
+    "qconvex.orders": 5,
     # L6 the problem families built on the entry point
     "qconvex.closed_loop": 6,
     "qconvex.sampled": 6,

@@ -101,6 +101,7 @@ from .errors import (
 from .evaluation import Evaluation, evaluate, gridded_gamma, stacked_responses
 from .families import classical_filter, family_denominator, family_poles
 from .magnitude_bounds import MagnitudeCertificate
+from .orders import design_orders
 from .physical_limit import HinfLimit, hinf_limit
 from .pipeline import available_methods, design
 from .problem import InnerLoopProblem, StackedProblem
@@ -146,6 +147,7 @@ __all__ = [
     "integral_weight",
     "frequency_data_weight",
     "hinf_limit",
+    "design_orders",
     "HinfLimit",
     "bound_data",
     "BoundData",

@@ -209,6 +209,17 @@ class ConvexRouteOptions(Route):
         Scan band: characteristic frequencies widened by this on each side.
     time_limit : float or None, optional
         Seconds for the whole design.
+    extra_starts : sequence, optional
+        With the poles searched: more starts for the pole search, each a pole set
+        (n stable poles in rad/s, conjugate pairs; other counts are adapted: the
+        slowest kept, or padded above the fastest) or a filter (a
+        ``control.TransferFunction``, :class:`qconvex.FilterCoefficients` or a
+        :class:`qconvex.Design`, whose ``q_filter`` is used).  A filter of order
+        m <= n with relative degree k and a_i = b_i for i <= q is embedded with
+        n - m cancelling pole-zero pairs (:mod:`qconvex.convex.starts`), so the
+        design is never below its verified gamma: the best design of order n - 1
+        as a start makes order n at least as good.  Each start gets its certified
+        fixed-pole design and is ranked with the others.
 
     Notes
     -----
@@ -249,8 +260,15 @@ class ConvexRouteOptions(Route):
     scan_points: int = 9
     scan_decades: float = 1.0
     time_limit: float | None = 60.0
+    extra_starts: tuple = ()
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "extra_starts", _normalised_starts(self.extra_starts))
+        if self.extra_starts and (self.denominator is not None or self.poles == HINF_POLES
+                                  or (self.poles is not None and not isinstance(self.poles, str))
+                                  or (isinstance(self.poles, str) and self.bandwidth is not None)):
+            raise ValueError("extra_starts are starts of the pole search: they need the poles "
+                             "searched (poles=None, or a family without a bandwidth)")
         if self.poles is not None and not isinstance(self.poles, str):
             object.__setattr__(self, "poles", tuple(complex(p) for p in np.ravel(self.poles)))
         if isinstance(self.poles, str) and self.poles not in FAMILIES + (HINF_POLES,):
@@ -329,3 +347,21 @@ class ConvexRouteOptions(Route):
         if self.poles is not None or self.denominator is not None:
             return 0
         return None if self.pole_search == "trust-region" else DEFAULT_POLE_UPDATES
+
+
+def _normalised_starts(starts: object) -> tuple:
+    """``extra_starts`` as a tuple: pole sets as tuples of complex, filters as given."""
+    if starts is None:
+        return ()
+    if hasattr(starts, "q_filter") or hasattr(starts, "ninputs") or \
+            type(starts).__name__ == "FilterCoefficients":
+        raise ValueError("extra_starts must be a sequence of starts (pole sets or filters); "
+                         "wrap a single filter in a list")
+    normalised = []
+    for entry in starts:
+        if hasattr(entry, "q_filter") or hasattr(entry, "ninputs") or \
+                hasattr(entry, "numerator"):
+            normalised.append(entry)
+        else:
+            normalised.append(tuple(complex(p) for p in np.ravel(entry)))
+    return tuple(normalised)

@@ -51,6 +51,7 @@ from ..convex.certificate import FixedPoleResult, FixedPoleSettings, design_fixe
 from ..convex.hinf_poles import HinfPoles, drop_fastest, hinf_poles
 from ..convex.parametrization import ScaledFilter
 from ..convex.pole_search import search_poles
+from ..convex.starts import given_start
 from ..convex.poles import (
     bandwidth_search,
     denominator_from_coefficients,
@@ -59,6 +60,7 @@ from ..convex.poles import (
     update_poles,
 )
 from ..errors import InfeasibleError, QconvexError, SolverError, TimeLimitError
+from ..evaluation import candidate_gamma
 from ..families import family_denominator
 from ..limits import Deadline
 from ..problem import InnerLoopProblem, StackedProblem
@@ -246,6 +248,7 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     starts: list[_Start] = []
     # with a pole search to follow, the starts need only the scan's accuracy
     searching = options.number_of_updates() != 0
+    given, solves = _extra_starts(options, problem, structure, deadline, settings)
     # the H-infinity synthesis solves rows W_A (1 - Q), W_B Q without a constant
     # part: for the closed-loop rows of (20) (c = W_T T0) neither its poles nor its
     # bound belong to the problem, so the families start alone
@@ -259,8 +262,10 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
                     and candidate.verified_gamma >= (1.0 - options.tolerance) * limit_upper:
                 hinf_note += (f"; within tolerance={options.tolerance:g} of the certified bound "
                               f"{limit_upper:.6g}: bandwidth search skipped")
+                starts += given
+                starts.sort(key=lambda start: -start.result.verified_gamma)
                 return _refine(starts, options, problem, deadline, settings, solves, hinf_gamma,
-                               hinf_note, limit_upper, options.number_of_updates())
+                               hinf_note, limit_upper, options.number_of_updates(), given)
         for far in (False, True):
             if start_poles is None or start_poles.slow_order < structure.order + (not far):
                 continue
@@ -273,7 +278,7 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     family_starts, spent = _family_starts(options, problem, structure, deadline,
                                           refine=not searching)
     solves += spent
-    starts += family_starts
+    starts += family_starts + given
     if not starts:
         families = (options.poles,) if isinstance(options.poles, str) else options.families
         if deadline.expired():
@@ -295,7 +300,65 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     solves += spent
     chosen.sort(key=lambda start: -start.result.verified_gamma)
     return _refine(chosen, options, problem, deadline, settings, solves,
-                   hinf_gamma, hinf_note, limit_upper, options.number_of_updates())
+                   hinf_gamma, hinf_note, limit_upper, options.number_of_updates(), given)
+
+
+def _extra_starts(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
+                  deadline: Deadline, settings: FixedPoleSettings) -> tuple[list[_Start], int]:
+    """The certified starts of ``options.extra_starts`` (see :mod:`qconvex.convex.starts`).
+
+    Each start is the certified fixed-pole design at its poles; a given filter (a
+    lower order embedded) replaces it when its own verified gamma is higher, so the
+    start is never below the filter it came from.  Returns (the starts that have a
+    verified filter, cone solves spent).
+    """
+    starts, solves = [], 0
+    for index, entry in enumerate(options.extra_starts, start=1):
+        if deadline.expired():
+            break
+        given = given_start(entry, structure, index)
+        denominator = denominator_from_poles(given.poles, structure)
+        result = design_fixed_poles(problem, ScaledFilter.from_denominator(denominator, structure),
+                                    settings, deadline)
+        solves += result.n_solves
+        if given.filter is not None:
+            warm = _warm_result(problem, given.filter, structure, result)
+            if warm is not None and warm.verified_gamma > result.verified_gamma:
+                result = warm
+        if result.coefficients is not None and result.verified_gamma > 0.0:
+            starts.append(_Start(result, given.label))
+    return starts, solves
+
+
+def _warm_result(problem: StackedProblem, q_filter, structure: Structure,
+                 at_poles: FixedPoleResult) -> FixedPoleResult | None:
+    """The given filter as a :class:`FixedPoleResult` (its exact coefficients, verified).
+
+    The grid of ``at_poles`` (the design at the same poles) is kept for the pole
+    search, which starts from the scaled form of the filter.  The coefficients
+    returned are the given ones bit for bit or their rounding through the scaled
+    form, whichever the evaluator certifies higher (the same transfer function: the
+    two figures differ by the evaluator's tolerance, measured up to 2e-12 relative),
+    verified as they will be returned.
+    """
+    q = structure.internal_model_order
+    m = structure.order - structure.relative_degree
+    try:
+        scaled = ScaledFilter.from_denominator(q_filter.denominator, structure,
+                                               q_filter.numerator[q + 1:m + 1])
+        candidates = [q_filter, scaled.coefficients()]
+    except QconvexError:
+        return None
+    gammas = [candidate_gamma(problem, candidate) for candidate in candidates]
+    best = int(np.argmax(gammas))
+    coefficients, gamma = candidates[best], gammas[best]
+    if not gamma > 0.0:
+        return None
+    return dataclasses.replace(
+        at_poles, filter=scaled, coefficients=coefficients, verified_gamma=gamma,
+        gridded_gamma=max(gamma, at_poles.gridded_gamma), upper=None, status=Status.CONVERGED,
+        message="the given filter (a lower order embedded): its own verified gamma",
+        certified=not problem.is_frequency_data)
 
 
 def _certify_starts(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
@@ -327,8 +390,12 @@ def _certify_starts(starts: list[_Start], options: ConvexRouteOptions, problem: 
 def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
             deadline: Deadline, settings: FixedPoleSettings, solves: int,
             hinf_gamma: float | None, hinf_note: str, limit_upper: float | None,
-            updates: int | None) -> PoleChoice:
-    """Run the pole search from each start (best first) and keep the best verified design."""
+            updates: int | None, given: list[_Start] | None = None) -> PoleChoice:
+    """Run the pole search from each start (best first) and keep the best verified design.
+
+    ``given``: the certified extra starts; one that was not refined still wins when
+    its verified gamma beats every refined result (so a given filter is never lost).
+    """
     winner, path, n_updates = starts[0], (starts[0].result.verified_gamma,), 0
     result = winner.result
     status, message = result.status, result.message
@@ -388,6 +455,12 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
             result, path = final, (final.verified_gamma,)
             if not method:
                 status, message = final.status, final.message
+    for start in given or ():
+        if start.result.verified_gamma > result.verified_gamma and not start.loose:
+            winner, result, path, n_updates = start, start.result, (start.result.verified_gamma,), 0
+            reached.append((start.label, start.result.verified_gamma))
+            status, message = Status.CONVERGED, (
+                f"{start.label} (not refined) kept: its verified gamma beats the refined starts")
     if status is Status.CONVERGED and deadline.expired():
         # a search step (bandwidth scan, pole search) was cut short or skipped
         status, message = Status.TIME_LIMIT, (f"time limit of {deadline.time_limit} s reached"
