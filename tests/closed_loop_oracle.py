@@ -38,13 +38,19 @@ def dense_gamma_20(problem, q_filter, low: float = -4.0, high: float = 6.0,
     omega = np.logspace(low, high, points)
     a, b = values(omega)
     ratio = np.sqrt(np.maximum(1 - b**2, 0)) / a
-    i = int(np.argmin(ratio))
-    lo, hi = np.log(omega[max(i - 1, 0)]), np.log(omega[min(i + 1, omega.size - 1)])
 
     def at(x):
         aa, bb = values(np.array([math.exp(x)]))
         return float(np.sqrt(max(1 - bb[0] ** 2, 0)) / aa[0])
 
-    best = scipy.optimize.minimize_scalar(at, bounds=(lo, hi), method="bounded",
-                                          options={"xatol": 1e-10})
-    return min(float(ratio[i]), float(best.fun)), float(b.max())
+    # every sampled local minimum within 5 % of the best is refined: a lightly damped
+    # mode can make a dip narrower than the grid step in another basin (measured:
+    # 394.2416 at 105.49 rad/s, missed by the global sampled minimum's basin alone)
+    inner = np.flatnonzero((ratio[1:-1] <= ratio[:-2]) & (ratio[1:-1] <= ratio[2:])) + 1
+    found = float(ratio.min())
+    for i in inner[ratio[inner] <= 1.05 * found]:
+        lo, hi = np.log(omega[i - 1]), np.log(omega[i + 1])
+        best = scipy.optimize.minimize_scalar(at, bounds=(lo, hi), method="bounded",
+                                              options={"xatol": 1e-10})
+        found = min(found, float(best.fun))
+    return found, float(b.max())

@@ -73,3 +73,28 @@ def test_warm_start_is_never_lost() -> None:
                            lower=best.lower * 1.5, best=best.best, upper=None)
     assert found.lower == best.lower * 1.5
     assert found.upper >= found.lower
+
+
+def test_sparse_assembly_equals_the_dense_blocks() -> None:
+    from qconvex.convex.direct import _program
+    rows = rows_for(1, 5, 15.0)
+    for ball in (None, (np.eye(rows.n_variables)[:2], 0.3)):
+        sparse = _program(rows, 3.0, "stacked", ball)
+        dense = _program(rows, 3.0, "stacked", ball, dense=True)
+        assert sparse[2].shape == dense[2].shape
+        assert abs(sparse[2] - dense[2]).max() == 0.0
+        np.testing.assert_array_equal(sparse[3], dense[3])
+        assert [c.__repr__() for c in sparse[4]] == [c.__repr__() for c in dense[4]]
+
+
+def test_in_place_updates_give_the_fresh_solutions() -> None:
+    """ProgramCache: Clarabel's update of A, b and settings against a new solver."""
+    from qconvex.convex.direct import ProgramCache
+    cache = ProgramCache()
+    for bandwidth in (12.0, 15.0, 19.0):  # same grid and variables: one pattern
+        rows = rows_for(1, 5, bandwidth)
+        reused = solve_max_gamma(rows, SolverSettings(), "stacked", Deadline(None), cache=cache)
+        fresh = solve_max_gamma(rows, SolverSettings(), "stacked", Deadline(None))
+        np.testing.assert_allclose(reused.best, fresh.best, rtol=1e-9, atol=1e-12)
+        assert reused.lower == pytest.approx(fresh.lower, rel=1e-12)
+        assert reused.upper == pytest.approx(fresh.upper, rel=1e-12)

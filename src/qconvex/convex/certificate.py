@@ -53,7 +53,7 @@ from ..problem import StackedProblem
 from ..qfilter import FilterCoefficients
 from ..results import Status
 from .frequency_data import AffineRows, affine_rows, apply_step
-from .direct import maximise_gamma
+from .direct import ProgramCache, maximise_gamma
 from .gamma_search import GammaSearchSettings
 from .parametrization import ScaledFilter
 from .socp import SolverSettings
@@ -62,6 +62,10 @@ __all__ = ["FixedPoleSettings", "FixedPoleResult", "design_fixed_poles", "base_g
 
 #: Points per refinement window when continuous minima are sought between base points.
 _WINDOW_POINTS = 24
+#: Zoom stages of each window around its best point (each narrows it 11.5-fold).
+_WINDOW_ZOOMS = 3
+#: Relative spacing of the neighbours added with each cut (:func:`_cluster`).
+_CLUSTER_SPACING = 2e-3
 
 
 @dataclass(frozen=True)
@@ -213,16 +217,46 @@ def local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> N
 
 def _window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
                    centres: NDArray[np.int64], cone_form: str) -> tuple[NDArray, NDArray]:
-    """Minima of the ratio on fine windows around the given base-grid indices."""
+    """Minima of the ratio on fine windows around the given base-grid indices.
+
+    Each window (``_WINDOW_POINTS`` log-spaced points between the neighbours of its
+    centre) is sampled, then ``_WINDOW_ZOOMS`` times again around its best point over
+    two of its steps, all windows in one vectorised evaluation per stage: a dip
+    narrower than the window's step (a lightly damped plant mode) is located before
+    the exact evaluator is asked (measured on the two-inertia joint, Omega(6, 2, 1),
+    binomial poles: the one-level windows missed the dip at 111.8 rad/s three times,
+    each time found by the evaluator, 8 refinement rounds and 3 evaluations).
+    """
     low = grid[np.maximum(centres - 1, 0)]
     high = grid[np.minimum(centres + 1, grid.size - 1)]
     fractions = np.linspace(0.0, 1.0, _WINDOW_POINTS)
-    windows = np.exp(np.log(low)[:, None] + np.log(high / low)[:, None] * fractions[None, :])
-    rows = affine_rows(problem, current, windows.ravel())
-    ratios = rows.ratios(np.zeros(rows.n_variables), cone_form).reshape(windows.shape)
-    best = np.argmin(ratios, axis=1)
     index = np.arange(centres.size)
-    return windows[index, best], ratios[index, best]
+    log_low, span = np.log(low), np.log(high / low)
+    best_w, best_r = np.full(centres.size, np.nan), np.full(centres.size, np.inf)
+    for _ in range(_WINDOW_ZOOMS + 1):
+        windows = np.exp(log_low[:, None] + span[:, None] * fractions[None, :])
+        rows = affine_rows(problem, current, windows.ravel())
+        ratios = rows.ratios(np.zeros(rows.n_variables), cone_form).reshape(windows.shape)
+        best = np.argmin(ratios, axis=1)
+        better = ratios[index, best] < best_r
+        best_w = np.where(better, windows[index, best], best_w)
+        best_r = np.where(better, ratios[index, best], best_r)
+        step = span / (_WINDOW_POINTS - 1)
+        log_low, span = np.log(windows[index, best]) - step, 2.0 * step
+    return best_w, best_r
+
+
+def _cluster(frequencies: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Each frequency with neighbours at relative distances +-``_CLUSTER_SPACING``.
+
+    A cut at a dip of the ratio alone lets the next solve move the dip beside it:
+    measured on the two-inertia joint, Omega(6, 2, 1), binomial poles, the dip at
+    111.8 rad/s (a lightly damped mode) took six rounds of one cut each.
+    """
+    if frequencies.size == 0:
+        return frequencies
+    factors = np.array([1.0 / (1.0 + _CLUSTER_SPACING), 1.0, 1.0 + _CLUSTER_SPACING])
+    return (frequencies[:, None] * factors[None, :]).ravel()
 
 
 def _fixed_filter(problem: StackedProblem, start: ScaledFilter, cone_form: str,
@@ -331,13 +365,15 @@ def design_fixed_poles(
     status, message = Status.ITERATION_LIMIT, f"max_refinements={settings.max_refinements} reached"
     rounds = 0
     tol = settings.certificate_tolerance
+    cache = ProgramCache()
     for rounds in range(1, settings.max_refinements + 1):
         active_rows = rows_at(frequencies)
         probe = lower * (1.0 - tol)
         if best_y is not None:
             lower = active_rows.achieved_gamma(best_y, cone_form)
         search = maximise_gamma(active_rows, settings.solver, settings.search, cone_form,
-                                deadline, lower=lower, best=best_y, upper=upper, probe=probe)
+                                deadline, lower=lower, best=best_y, upper=upper, probe=probe,
+                                cache=cache)
         n_solves += search.n_solves
         n_iterations += search.n_iterations
         outcomes += search.outcomes
@@ -362,7 +398,7 @@ def design_fixed_poles(
             # must end with a verified filter)
             centres = local_minima(ratios, np.inf, settings.max_added)
             window_w, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
-            new = window_w[window_r < threshold]
+            new = _cluster(window_w[window_r < threshold])
         if new.size == 0 and certify and not continuous:
             # screening: the last round's windows are checked too, not certified
             centres = local_minima(ratios, np.inf, settings.max_added)
@@ -388,7 +424,8 @@ def design_fixed_poles(
             extra = [w for w in binding if math.isfinite(w) and w > 0]
             if any(math.isinf(w) for w in binding):
                 extra.append(float(omega[-1] * 10.0))
-            new = np.concatenate([np.asarray(extra, dtype=float), window_w[window_r < threshold]])
+            new = np.concatenate([np.asarray(extra, dtype=float),
+                                  _cluster(window_w[window_r < threshold])])
         if deadline.expired():
             status, message = Status.TIME_LIMIT, f"time limit of {deadline.time_limit} s reached"
             break

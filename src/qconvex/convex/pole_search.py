@@ -67,7 +67,7 @@ from ..results import Status
 from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
                           continuous_gamma)
 from .frequency_data import affine_rows, apply_step
-from .direct import maximise_gamma
+from .direct import ProgramCache, maximise_gamma
 from .gamma_search import GammaSearchSettings
 from .parametrization import ScaledFilter, orthonormal_transform
 from .pole_gradient import filter_at, linearised_rows
@@ -195,6 +195,8 @@ class _Search:
         self.search, self.deadline, self.omega = search, deadline, np.asarray(omega, dtype=float)
         self.domain = domain_of(problem)
         self.solves = self.iterations = 0
+        # one solver per kind of program, reused while its pattern stays the same
+        self.exact_cache, self.model_cache = ProgramCache(), ProgramCache()
         self.exact = GammaSearchSettings(
             tolerance=max(EVALUATION_ACCURACY * search.tolerance, 1e-6),
             max_solves=settings.search.max_solves)
@@ -220,7 +222,7 @@ class _Search:
             transform = rows.conditioning_transform()
             rows_t = rows.transformed(transform)
             result = maximise_gamma(rows_t, self.settings.solver, self.exact, cone_form,
-                                    self.deadline, probe=probe)
+                                    self.deadline, probe=probe, cache=self.exact_cache)
             self.solves += result.n_solves
             self.iterations += result.n_iterations
             if result.best is None or not result.lower > 0.0:
@@ -286,7 +288,8 @@ class _Search:
         cone_form = self.settings.cone_form
         result = maximise_gamma(rows_t, self.settings.solver, self.model, cone_form,
                                 self.deadline, lower=point.gamma,
-                                best=np.zeros(rows_t.n_variables), ball=ball)
+                                best=np.zeros(rows_t.n_variables), ball=ball,
+                                cache=self.model_cache)
         self.solves += result.n_solves
         self.iterations += result.n_iterations
         upper = math.inf if result.upper is None else result.upper
