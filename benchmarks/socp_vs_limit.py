@@ -15,6 +15,9 @@ For each built-in case (``--case NAME``, repeatable; default: every case of
 * ``hinf+tr``: the same start with the trust-region pole search;
 * ``default``: socp with the default search (H-infinity, reduced H-infinity and
   family starts, the best ``pole_starts`` refined by the trust-region search);
+* ``warm``: the default, with the best design of order n - 1 of this column as an extra
+  start (``extra_starts``, as :func:`qconvex.design_orders` does): never below order
+  n - 1;
 * ``lmi``: lmi with the default pole choice;
 
 each as a fraction of the verified full-order H-infinity limit
@@ -45,6 +48,7 @@ VARIANTS = (
     ("hinf", "socp", dict(poles="hinf")),
     ("hinf+tr", "socp", dict(poles="hinf", pole_updates=GIVEN_POLE_STEPS)),
     ("default", "socp", {}),
+    ("warm", "socp", {"warm": True}),
     ("lmi", "lmi", {}),
 )
 
@@ -72,14 +76,21 @@ def run(cases: tuple[str, ...] = ("two_inertia_joint",), variants: tuple[str, ..
             start = time.perf_counter()
             limit = hinf_limit(problem, k)
             limit_time = time.perf_counter() - start
+            best: dict[str, object] = {}  # the best design so far of each warm variant
             for n in range(k + q + 1, k + q + 1 + orders_above):
                 structure = Structure(n, k, q)
                 cells, spent = [], []
                 for name, method, options in chosen:
+                    options = dict(options)
+                    if options.pop("warm", False) and name in best:
+                        options["extra_starts"] = [best[name]]
                     start = time.perf_counter()
                     try:
-                        value = design(problem, structure, method=method, time_limit=time_limit,
-                                       **options).gamma
+                        found = design(problem, structure, method=method, time_limit=time_limit,
+                                       **options)
+                        value = found.gamma
+                        if name not in best or value >= best[name].gamma:
+                            best[name] = found
                     except qconvex.QconvexError:
                         value = math.nan
                     spent.append(time.perf_counter() - start)

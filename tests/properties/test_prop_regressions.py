@@ -166,8 +166,11 @@ def test_socp_keeps_the_bandwidth_scan_design_when_time_runs_out_after_the_scan(
     monkeypatch.setattr(pole_choice, "bandwidth_search", scan_then_expire)
     result = design(JOINT_LIKE, Structure(5, 2, 1), method="socp", hinf_start=False, time_limit=60.0)
     assert result.statistics.status is Status.TIME_LIMIT
+    # the scans rank on the base grid and its windows (screened figures, upper bounds
+    # of the certified ones); their best filter is returned, certified
     best_scan = max(max(search.gammas) for search in scans)
-    assert result.gamma == pytest.approx(best_scan, rel=1e-9)
+    assert best_scan * (1 - 1e-3) <= result.gamma <= best_scan * (1 + 1e-9)
+    assert result.details.certified
     assert "bandwidth search" in result.statistics.message
 
 

@@ -31,6 +31,12 @@ gamma search on the peak program of :mod:`.socp` needs 5 solves of 1.0 ms on ave
 for a 1e-3 bracket (1e-4 in the pole search: 6-8), and it returns the optimum to the
 solver's accuracy.
 
+Measured against the alternatives for the data changing between solves (peak program
+at fixed gamma, J = 80 frequencies, p = 3, machine under load, cpu time): a cvxpy
+problem with gamma as a ``Parameter``, compiled once (103 ms), re-solves in 7.0 ms; a
+fresh Clarabel solver in 3.2 ms; Clarabel's in-place ``update`` of A and b in 2.0 ms;
+this program, which replaces the whole gamma search, in 4.4 ms.
+
 Nothing returned relies on the solver beyond its "Solved" status: the lower end is
 the gamma that the primal filter achieves on the grid (:meth:`AffineRows.achieved_gamma`),
 the upper end comes from the dual objective (a lower bound on tau*).  A solve that

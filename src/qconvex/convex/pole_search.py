@@ -416,10 +416,15 @@ def _phase(state: _Search, point: _Point, steps: int, accepted: int
                 f"time limit of {deadline.time_limit} s reached"
         steps += 1
         step, model_gamma, model_upper = state.model_step(point, radius)
-        if model_upper <= point.gamma * (1.0 + search.tolerance):
+        # first-order stationarity: the model's gain per unit radius, not its gain
+        # within a radius the ratio test has shrunk (a shrunk ball predicts little
+        # because it is small, not because the poles are stationary)
+        allowed = search.tolerance * min(1.0, radius / search.initial_radius)
+        if model_upper <= point.gamma * (1.0 + allowed):
             return point, steps, accepted, Status.CONVERGED, (
                 f"stationary: no step within radius {radius:.3g} gains more than "
-                f"tolerance={search.tolerance:g} to first order")
+                f"{allowed:.3g} (tolerance={search.tolerance:g} per initial radius) to "
+                "first order")
         ratio, trial = -math.inf, None
         if step is not None:
             trial = state.solve(point.parameters.moved(step), model_gamma, point.active)

@@ -296,8 +296,14 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
         )
     # best gamma first; the sort is stable, so ties keep the order above
     starts.sort(key=lambda start: -start.result.verified_gamma)
-    chosen, spent = _certify_starts(starts[:options.pole_starts], options, problem, deadline)
+    chosen, spent = _certify_starts(starts, options.pole_starts, options, problem, deadline)
     solves += spent
+    if not chosen:
+        raise (TimeLimitError if deadline.expired() else SolverError)(
+            f"no start of the pole search for {structure} could be certified on continuous "
+            f"frequency ({len(starts)} screened); raise time_limit or give poles",
+            bracket=GammaBracket(0.0, limit_upper),
+            status=Status.TIME_LIMIT if deadline.expired() else Status.STALLED)
     chosen.sort(key=lambda start: -start.result.verified_gamma)
     return _refine(chosen, options, problem, deadline, settings, solves,
                    hinf_gamma, hinf_note, limit_upper, options.number_of_updates(), given)
@@ -361,8 +367,8 @@ def _warm_result(problem: StackedProblem, q_filter, structure: Structure,
         certified=not problem.is_frequency_data)
 
 
-def _certify_starts(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
-                    deadline: Deadline) -> tuple[list[_Start], int]:
+def _certify_starts(starts: list[_Start], count: int, options: ConvexRouteOptions,
+                    problem: StackedProblem, deadline: Deadline) -> tuple[list[_Start], int]:
     """The screened starts (scan designs checked on the base grid only) certified.
 
     The scans rank their bandwidths by the gamma on the base grid and its fine
@@ -376,6 +382,8 @@ def _certify_starts(starts: list[_Start], options: ConvexRouteOptions, problem: 
     certified, solves = [], 0
     settings = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
     for start in starts:
+        if len(certified) >= count:
+            break
         if start.result.certified or problem.is_frequency_data:
             certified.append(start)
             continue
@@ -384,7 +392,14 @@ def _certify_starts(starts: list[_Start], options: ConvexRouteOptions, problem: 
         solves += result.n_solves
         if result.coefficients is not None and result.verified_gamma > 0.0:
             certified.append(dataclasses.replace(start, result=result))
-    return (certified or starts[:1]), solves
+        elif start.result.coefficients is not None and deadline.expired():
+            # no time to refine the grid: the screened filter itself, evaluated exactly
+            gamma = candidate_gamma(problem, start.result.coefficients)
+            if gamma > 0.0:
+                certified.append(dataclasses.replace(start, result=dataclasses.replace(
+                    start.result, verified_gamma=gamma, certified=True,
+                    message="screened filter, evaluated after the time limit")))
+    return certified, solves
 
 
 def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
