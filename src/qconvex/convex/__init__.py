@@ -4,13 +4,16 @@
 * :mod:`.frequency_data`: the affine maps of (29) on a grid;
 * :mod:`.socp`: the peak-minimising cone program at fixed gamma (Clarabel);
 * :mod:`.gamma_search`: the safeguarded root finder on t*(gamma);
+* :mod:`.direct`: the fixed-pole optimum as one cone program (minimise 1/gamma^2), the
+  gamma search as its fallback;
 * :mod:`.certificate`: grid refinement against the continuous evaluator;
 * :mod:`.lmi`: the grid-free bounded-real (KYP) SDP;
 * :mod:`.poles`: pole families, bandwidth and scale searches, convex-concave pole updates;
 * :mod:`.hinf_poles`: the poles of the full-order H-infinity Q, without artefacts;
 * :mod:`.pole_parameters`: the pole search's variables (quadratic factors, log-coefficients);
 * :mod:`.pole_gradient`: rows linearised in the poles, dual gradient of gamma*;
-* :mod:`.pole_search`: the trust-region pole search (the default).
+* :mod:`.pole_search`: the trust-region pole search (the default);
+* :mod:`.starts`: given starts of the pole search (pole sets, filters, lower orders embedded).
 
 References
 ----------

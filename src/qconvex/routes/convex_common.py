@@ -66,7 +66,8 @@ class SocpDetails(RouteDetails):
         "poles", "denominator", "family" (given bandwidth), "bandwidth search",
         "hinf" (``poles="hinf"``), "hinf start" (the default search's best start was
         the H-infinity poles), "hinf reduced" (their n slowest, scaled, for n < r) or
-        "hinf reduced + far" (their n - 1 slowest and a pole far above the band).
+        "hinf reduced + far" (their n - 1 slowest and a pole far above the band), or
+        "extra start i: ..." (the i-th of ``extra_starts``).
     family : str or None
         The family of the starting poles.
     bandwidth : float or None

@@ -10,11 +10,18 @@ Starts, each a verified fixed-pole design:
   gamma (:func:`qconvex.convex.hinf_poles.drop_fastest`,
   :func:`qconvex.convex.poles.scale_search`), and "hinf reduced + far" (n <= r): the
   n - 1 slowest and one pole far above the band;
-* "bandwidth search": each family of ``families`` at its best scanned bandwidth.
+* "bandwidth search": each family of ``families`` at its best scanned bandwidth;
+* "extra start i: ...": the starts given by ``extra_starts`` (pole sets or filters;
+  a lower-order filter is embedded with cancelling pole-zero pairs,
+  :mod:`qconvex.convex.starts`), each a certified fixed-pole design that is never
+  below the filter it came from.
 
-The ``pole_starts`` best starts (verified gamma, ties in the order above) are
-refined by the trust-region pole search (:mod:`qconvex.convex.pole_search`), and
-the best verified result wins; the refinement stops early once a result is within
+When a pole search follows, the scans rank their candidates by the gamma on the
+base grid and its zoomed windows (screening, no exact evaluation); the
+``pole_starts`` best starts (ties in the order above) are then certified on
+continuous frequency and refined by the trust-region pole search
+(:mod:`qconvex.convex.pole_search`), and the best verified result wins (a given
+start that was not refined still wins when it is better); the refinement stops early once a result is within
 ``update_tolerance`` of the certified H-infinity bound.  Every step is bounded
 (``pole_steps`` per start) and the whole design by ``time_limit`` (60 s by
 default; then the best verified design so far is returned with status

@@ -6,11 +6,12 @@
    a bandwidth, or ``poles="hinf"``: the poles of the full-order H-infinity Q
    without its artefacts, reduced to order n, :mod:`qconvex.convex.hinf_poles`) or
    chosen (the default pole search of :mod:`qconvex.routes.pole_choice`);
-2. the free numerator coefficients b_{q+1}..b_m are found by the gamma search of
-   :mod:`qconvex.convex.gamma_search` on the cone program of
-   :mod:`qconvex.convex.socp` (one second-order cone per grid frequency for the
-   stacked norm of (29), or separate cones), in the well-conditioned coordinates of
-   :mod:`qconvex.convex.parametrization`;
+2. the free numerator coefficients b_{q+1}..b_m are found by one cone program per
+   grid, "minimise 1/gamma^2" (:mod:`qconvex.convex.direct`: two second-order cones
+   per grid frequency for the stacked norm of (29), or separate cones), backed by the
+   gamma search of :mod:`qconvex.convex.gamma_search` on the peak program of
+   :mod:`qconvex.convex.socp` when it does not end solved, in the well-conditioned
+   coordinates of :mod:`qconvex.convex.parametrization`;
 3. the grid is refined until the continuous-frequency gamma (the exact evaluator)
    is within ``certificate_tolerance`` of the gridded one
    (:mod:`qconvex.convex.certificate`);
