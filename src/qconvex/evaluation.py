@@ -77,6 +77,7 @@ from .structure import Structure
 from .weights import RationalWeight
 
 __all__ = ["Evaluation", "evaluate", "stacked_responses", "gridded_gamma", "candidate_gamma",
+           "candidate_evaluation",
            "register_evaluator", "grid_gamma", "Evaluator"]
 
 #: The evaluator of a problem family: ``evaluator(problem, q_filter, tolerance=...,
@@ -303,9 +304,28 @@ def candidate_gamma(problem: StackedProblem, q_filter: object) -> float:
         ``evaluate(problem, q_filter).gamma``, or 0.0 on SolverError.
     """
     try:
-        return evaluate(problem, q_filter).gamma
+        return candidate_evaluation(problem, q_filter).gamma
     except SolverError:
         return 0.0
+
+
+def candidate_evaluation(problem: StackedProblem | Any, q_filter: object) -> Evaluation | Any:
+    """:func:`evaluate` for a search candidate: the same certified gamma and row norms.
+
+    On a :class:`StackedProblem` the reported peaks ||Q||_inf and ||1 - Q||_inf are
+    not computed (nan), which the searches never read; other problem types are
+    evaluated in full by their registered evaluator.  The design a route returns is
+    evaluated in full by :func:`qconvex.design`.
+
+    Raises
+    ------
+    SolverError
+        As :func:`evaluate`.
+    """
+    if isinstance(problem, StackedProblem):
+        return _evaluate_stacked(problem, q_filter, GAMMA_TOLERANCE, MAX_GAMMA_ITERATIONS,
+                                 peaks=False)
+    return evaluate(problem, q_filter)
 
 
 def _pointwise_gammas(a: NDArray, b: NDArray) -> NDArray[np.float64]:
@@ -406,6 +426,18 @@ def evaluate(
     """
     if not isinstance(problem, StackedProblem):
         return _evaluate_other(problem, q_filter, tolerance, max_iterations)
+    return _evaluate_stacked(problem, q_filter, tolerance, max_iterations, peaks=True)
+
+
+def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: float,
+                      max_iterations: int, peaks: bool) -> Evaluation:
+    """:func:`evaluate` on a stacked problem; ``peaks`` False skips ||Q|| and ||1 - Q||.
+
+    The two peaks are reported figures only: gamma, the two row norms, the binding
+    frequency and the cross-check do not use them.  The searches' candidates
+    (:func:`candidate_gamma`) skip them (``sensitivity_peak`` and ``q_peak`` are then
+    nan): two of the five to ten H-infinity norms of an evaluation.
+    """
     coefficients = as_filter_coefficients(q_filter)
     n, k, q = coefficients.order, coefficients.relative_degree, coefficients.internal_model_order
     weight_label, row_label = problem.WEIGHT_LABELS[1], problem.ROW_LABELS[1]
@@ -436,8 +468,9 @@ def evaluate(
     assert isinstance(performance_weight, RationalWeight)
     assert isinstance(robustness_weight, RationalWeight)
     w0 = coefficients.frequency_scale
-    q_norm = hinf_norm(coefficients.q_realization(w0)).value
-    sensitivity_norm = hinf_norm(coefficients.sensitivity_realization(w0, 0)).value
+    q_norm = hinf_norm(coefficients.q_realization(w0)).value if peaks else math.nan
+    sensitivity_norm = hinf_norm(coefficients.sensitivity_realization(w0, 0)).value \
+        if peaks else math.nan
 
     robustness_row = _robustness_realization(problem, coefficients, w0)
     robustness = hinf_norm(robustness_row)

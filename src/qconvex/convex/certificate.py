@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..evaluation import Evaluation, evaluate
+from ..evaluation import Evaluation, candidate_evaluation
 from ..errors import SolverError
 from ..domains import domain_of
 from ..limits import Deadline
@@ -188,7 +188,7 @@ def continuous_gamma(problem: StackedProblem, coefficients: FilterCoefficients,
     no evaluation.
     """
     try:
-        evaluation = evaluate(problem, coefficients)
+        evaluation = candidate_evaluation(problem, coefficients)
     except SolverError:
         return 0.0, [], None
     if cone_form == "stacked":

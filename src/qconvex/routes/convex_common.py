@@ -220,7 +220,8 @@ class ConvexRouteOptions(Route):
         n - m cancelling pole-zero pairs (:mod:`qconvex.convex.starts`), so the
         design is never below its verified gamma: the best design of order n - 1
         as a start makes order n at least as good.  Each start gets its certified
-        fixed-pole design and is ranked with the others.
+        fixed-pole design and is refined by the pole search like the others, besides
+        the ``pole_starts`` best of the search's own starts.
 
     Notes
     -----

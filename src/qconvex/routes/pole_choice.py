@@ -20,8 +20,9 @@ When a pole search follows, the scans rank their candidates by the gamma on the
 base grid and its zoomed windows (screening, no exact evaluation); the
 ``pole_starts`` best starts (ties in the order above) are then certified on
 continuous frequency and refined by the trust-region pole search
-(:mod:`qconvex.convex.pole_search`), and the best verified result wins (a given
-start that was not refined still wins when it is better); the refinement stops early once a result is within
+(:mod:`qconvex.convex.pole_search`), and so is every given start (so a design with
+extra starts refines a superset of the starts of one without them and is never
+worse); the best verified result wins; the refinement stops early once a result is within
 ``update_tolerance`` of the certified H-infinity bound.  Every step is bounded
 (``pole_steps`` per start) and the whole design by ``time_limit`` (60 s by
 default; then the best verified design so far is returned with status
@@ -285,8 +286,8 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     family_starts, spent = _family_starts(options, problem, structure, deadline,
                                           refine=not searching)
     solves += spent
-    starts += family_starts + given
-    if not starts:
+    starts += family_starts
+    if not starts and not given:
         families = (options.poles,) if isinstance(options.poles, str) else options.families
         if deadline.expired():
             raise TimeLimitError(
@@ -301,10 +302,13 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
             f"relax {problem.WEIGHT_LABELS[1]}",
             bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
         )
-    # best gamma first; the sort is stable, so ties keep the order above
+    # best gamma first; the sort is stable, so ties keep the order above.  The given
+    # starts are refined besides the best pole_starts of the search's own, so a
+    # design with extra starts refines a superset of the starts of one without them
     starts.sort(key=lambda start: -start.result.verified_gamma)
     chosen, spent = _certify_starts(starts, options.pole_starts, options, problem, deadline)
     solves += spent
+    chosen += given
     if not chosen:
         raise (TimeLimitError if deadline.expired() else SolverError)(
             f"no start of the pole search for {structure} could be certified on continuous "
