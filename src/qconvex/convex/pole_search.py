@@ -83,6 +83,12 @@ GOOD_RATIO = 0.25
 VERY_GOOD_RATIO = 0.75
 #: Factor by which the trust radius shrinks.
 SHRINK = 4.0
+#: The stationarity test asks for a model gain below the tolerance times the radius
+#: over the initial radius, but not below this fraction of the tolerance: a ball
+#: shrunk by the ratio test predicts little because it is small (measured: a phase
+#: declared stationary at radius 0.0078 and 4150 where the search went on to 6320),
+#: while judging every radius alike doubled the steps on hdd_nss_v2, Omega(5, 2, 1).
+STATIONARY_FLOOR = 0.25
 #: Relative accuracy of the exact fixed-pole gamma, as a fraction of the search
 #: tolerance (the ratio test compares gains of that size).
 EVALUATION_ACCURACY = 0.1
@@ -419,7 +425,7 @@ def _phase(state: _Search, point: _Point, steps: int, accepted: int
         # first-order stationarity: the model's gain per unit radius, not its gain
         # within a radius the ratio test has shrunk (a shrunk ball predicts little
         # because it is small, not because the poles are stationary)
-        allowed = search.tolerance * min(1.0, radius / search.initial_radius)
+        allowed = search.tolerance * min(1.0, max(radius / search.initial_radius, STATIONARY_FLOOR))
         if model_upper <= point.gamma * (1.0 + allowed):
             return point, steps, accepted, Status.CONVERGED, (
                 f"stationary: no step within radius {radius:.3g} gains more than "
