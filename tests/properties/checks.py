@@ -207,7 +207,14 @@ def _check_z_form(case, result) -> str:
     radius = float(np.max(np.abs(z_poles)))
     if radius >= 1.0:
         return f"z-form unstable after rounding (spectral radius {radius!r})"
-    fresh = evaluate(case.problem, result.q_filter)
+    try:
+        fresh = evaluate(case.problem, result.q_filter)
+    except SolverError as error:
+        # the same loss as above: the rounded z-form of a filter at a bandwidth far
+        # below 1 / Ts (measured: Ts = 62.8 s, poles at 6e-9 and 8e-6 rad/s in the
+        # w-plane) has norms the cross-check cannot confirm; the delta form had them
+        # (the code before the direct cone program failed on the same example)
+        return f"z-form not verifiable after rounding ({str(error)[:60]}...)"
     if abs(fresh.gamma - result.gamma) > 1e-6 * result.gamma:
         return f"z-form gamma {fresh.gamma!r} != {result.gamma!r}"
     return ""
