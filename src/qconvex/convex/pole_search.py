@@ -67,11 +67,11 @@ from ..results import Status
 from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
                           continuous_gamma)
 from .frequency_data import affine_rows, apply_step
-from .gamma_search import GammaSearchSettings, search_gamma
+from .direct import ProgramCache, maximise_gamma
+from .gamma_search import GammaSearchSettings
 from .parametrization import ScaledFilter, orthonormal_transform
 from .pole_gradient import filter_at, linearised_rows
 from .pole_parameters import KINDS, PoleParameters
-from .socp import solve_peak
 
 __all__ = ["PoleSearchSettings", "PoleSearch", "search_poles"]
 
@@ -83,6 +83,12 @@ GOOD_RATIO = 0.25
 VERY_GOOD_RATIO = 0.75
 #: Factor by which the trust radius shrinks.
 SHRINK = 4.0
+#: The stationarity test asks for a model gain below the tolerance times the radius
+#: over the initial radius, but not below this fraction of the tolerance: a ball
+#: shrunk by the ratio test predicts little because it is small (measured: a phase
+#: declared stationary at radius 0.0078 and 4150 where the search went on to 6320),
+#: while judging every radius alike doubled the steps on hdd_nss_v2, Omega(5, 2, 1).
+STATIONARY_FLOOR = 0.25
 #: Relative accuracy of the exact fixed-pole gamma, as a fraction of the search
 #: tolerance (the ratio test compares gains of that size).
 EVALUATION_ACCURACY = 0.1
@@ -195,6 +201,8 @@ class _Search:
         self.search, self.deadline, self.omega = search, deadline, np.asarray(omega, dtype=float)
         self.domain = domain_of(problem)
         self.solves = self.iterations = 0
+        # one solver per kind of program, reused while its pattern stays the same
+        self.exact_cache, self.model_cache = ProgramCache(), ProgramCache()
         self.exact = GammaSearchSettings(
             tolerance=max(EVALUATION_ACCURACY * search.tolerance, 1e-6),
             max_solves=settings.search.max_solves)
@@ -219,12 +227,8 @@ class _Search:
             rows = affine_rows(self.problem, start, active)
             transform = rows.conditioning_transform()
             rows_t = rows.transformed(transform)
-            result = search_gamma(
-                lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
-                                     time_limit=self.deadline.remaining()),
-                lambda y: rows_t.achieved_gamma(y, cone_form), self.exact, self.deadline,
-                probe=probe,
-            )
+            result = maximise_gamma(rows_t, self.settings.solver, self.exact, cone_form,
+                                    self.deadline, probe=probe, cache=self.exact_cache)
             self.solves += result.n_solves
             self.iterations += result.n_iterations
             if result.best is None or not result.lower > 0.0:
@@ -288,12 +292,10 @@ class _Search:
         rows_t = rows.transformed(transform)
         ball = (np.eye(rows_t.n_variables)[:m], radius)
         cone_form = self.settings.cone_form
-        result = search_gamma(
-            lambda g: solve_peak(rows_t, g, self.settings.solver, cone_form,
-                                 time_limit=self.deadline.remaining(), ball=ball),
-            lambda y: rows_t.achieved_gamma(y, cone_form), self.model, self.deadline,
-            lower=point.gamma, best=np.zeros(rows_t.n_variables),
-        )
+        result = maximise_gamma(rows_t, self.settings.solver, self.model, cone_form,
+                                self.deadline, lower=point.gamma,
+                                best=np.zeros(rows_t.n_variables), ball=ball,
+                                cache=self.model_cache)
         self.solves += result.n_solves
         self.iterations += result.n_iterations
         upper = math.inf if result.upper is None else result.upper
@@ -420,10 +422,15 @@ def _phase(state: _Search, point: _Point, steps: int, accepted: int
                 f"time limit of {deadline.time_limit} s reached"
         steps += 1
         step, model_gamma, model_upper = state.model_step(point, radius)
-        if model_upper <= point.gamma * (1.0 + search.tolerance):
+        # first-order stationarity: the model's gain per unit radius, not its gain
+        # within a radius the ratio test has shrunk (a shrunk ball predicts little
+        # because it is small, not because the poles are stationary)
+        allowed = search.tolerance * min(1.0, max(radius / search.initial_radius, STATIONARY_FLOOR))
+        if model_upper <= point.gamma * (1.0 + allowed):
             return point, steps, accepted, Status.CONVERGED, (
                 f"stationary: no step within radius {radius:.3g} gains more than "
-                f"tolerance={search.tolerance:g} to first order")
+                f"{allowed:.3g} (tolerance={search.tolerance:g} per initial radius) to "
+                "first order")
         ratio, trial = -math.inf, None
         if step is not None:
             trial = state.solve(point.parameters.moved(step), model_gamma, point.active)

@@ -10,11 +10,19 @@ Starts, each a verified fixed-pole design:
   gamma (:func:`qconvex.convex.hinf_poles.drop_fastest`,
   :func:`qconvex.convex.poles.scale_search`), and "hinf reduced + far" (n <= r): the
   n - 1 slowest and one pole far above the band;
-* "bandwidth search": each family of ``families`` at its best scanned bandwidth.
+* "bandwidth search": each family of ``families`` at its best scanned bandwidth;
+* "extra start i: ...": the starts given by ``extra_starts`` (pole sets or filters;
+  a lower-order filter is embedded with cancelling pole-zero pairs,
+  :mod:`qconvex.convex.starts`), each a certified fixed-pole design that is never
+  below the filter it came from.
 
-The ``pole_starts`` best starts (verified gamma, ties in the order above) are
-refined by the trust-region pole search (:mod:`qconvex.convex.pole_search`), and
-the best verified result wins; the refinement stops early once a result is within
+When a pole search follows, the scans rank their candidates by the gamma on the
+base grid and its zoomed windows (screening, no exact evaluation); the
+``pole_starts`` best starts (ties in the order above) are then certified on
+continuous frequency and refined by the trust-region pole search
+(:mod:`qconvex.convex.pole_search`), and so is every given start (so a design with
+extra starts refines a superset of the starts of one without them and is never
+worse); the best verified result wins; the refinement stops early once a result is within
 ``update_tolerance`` of the certified H-infinity bound.  Every step is bounded
 (``pole_steps`` per start) and the whole design by ``time_limit`` (60 s by
 default; then the best verified design so far is returned with status
@@ -42,6 +50,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -50,6 +59,7 @@ from ..convex.certificate import FixedPoleResult, FixedPoleSettings, design_fixe
 from ..convex.hinf_poles import HinfPoles, drop_fastest, hinf_poles
 from ..convex.parametrization import ScaledFilter
 from ..convex.pole_search import search_poles
+from ..convex.starts import given_start
 from ..convex.poles import (
     bandwidth_search,
     denominator_from_coefficients,
@@ -58,6 +68,7 @@ from ..convex.poles import (
     update_poles,
 )
 from ..errors import InfeasibleError, QconvexError, SolverError, TimeLimitError
+from ..evaluation import candidate_gamma
 from ..families import family_denominator
 from ..limits import Deadline
 from ..problem import InnerLoopProblem, StackedProblem
@@ -245,6 +256,7 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     starts: list[_Start] = []
     # with a pole search to follow, the starts need only the scan's accuracy
     searching = options.number_of_updates() != 0
+    given, solves = _extra_starts(options, problem, structure, deadline, settings)
     # the H-infinity synthesis solves rows W_A (1 - Q), W_B Q without a constant
     # part: for the closed-loop rows of (20) (c = W_T T0) neither its poles nor its
     # bound belong to the problem, so the families start alone
@@ -258,8 +270,10 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
                     and candidate.verified_gamma >= (1.0 - options.tolerance) * limit_upper:
                 hinf_note += (f"; within tolerance={options.tolerance:g} of the certified bound "
                               f"{limit_upper:.6g}: bandwidth search skipped")
+                starts += given
+                starts.sort(key=lambda start: -start.result.verified_gamma)
                 return _refine(starts, options, problem, deadline, settings, solves, hinf_gamma,
-                               hinf_note, limit_upper, options.number_of_updates())
+                               hinf_note, limit_upper, options.number_of_updates(), given)
         for far in (False, True):
             if start_poles is None or start_poles.slow_order < structure.order + (not far):
                 continue
@@ -273,7 +287,7 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
                                           refine=not searching)
     solves += spent
     starts += family_starts
-    if not starts:
+    if not starts and not given:
         families = (options.poles,) if isinstance(options.poles, str) else options.families
         if deadline.expired():
             raise TimeLimitError(
@@ -288,17 +302,126 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
             f"relax {problem.WEIGHT_LABELS[1]}",
             bracket=GammaBracket(0.0, 0.0), status=Status.INFEASIBLE,
         )
-    # best verified gamma first; the sort is stable, so ties keep the order above
+    # best gamma first; the sort is stable, so ties keep the order above.  The given
+    # starts are refined besides the best pole_starts of the search's own, so a
+    # design with extra starts refines a superset of the starts of one without them
     starts.sort(key=lambda start: -start.result.verified_gamma)
-    return _refine(starts[:options.pole_starts], options, problem, deadline, settings, solves,
-                   hinf_gamma, hinf_note, limit_upper, options.number_of_updates())
+    chosen, spent = _certify_starts(starts, options.pole_starts, options, problem, deadline)
+    solves += spent
+    chosen += given
+    if not chosen:
+        raise (TimeLimitError if deadline.expired() else SolverError)(
+            f"no start of the pole search for {structure} could be certified on continuous "
+            f"frequency ({len(starts)} screened); raise time_limit or give poles",
+            bracket=GammaBracket(0.0, limit_upper),
+            status=Status.TIME_LIMIT if deadline.expired() else Status.STALLED)
+    chosen.sort(key=lambda start: -start.result.verified_gamma)
+    return _refine(chosen, options, problem, deadline, settings, solves,
+                   hinf_gamma, hinf_note, limit_upper, options.number_of_updates(), given)
+
+
+def _extra_starts(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
+                  deadline: Deadline, settings: FixedPoleSettings) -> tuple[list[_Start], int]:
+    """The certified starts of ``options.extra_starts`` (see :mod:`qconvex.convex.starts`).
+
+    Each start is the certified fixed-pole design at its poles; a given filter (a
+    lower order embedded) replaces it when its own verified gamma is higher, so the
+    start is never below the filter it came from.  Returns (the starts that have a
+    verified filter, cone solves spent).
+    """
+    starts, solves = [], 0
+    for index, entry in enumerate(options.extra_starts, start=1):
+        if deadline.expired():
+            break
+        given = given_start(entry, structure, index)
+        denominator = denominator_from_poles(given.poles, structure)
+        result = design_fixed_poles(problem, ScaledFilter.from_denominator(denominator, structure),
+                                    settings, deadline)
+        solves += result.n_solves
+        if given.filter is not None:
+            warm = _warm_result(problem, given.filter, structure, result)
+            if warm is not None and warm.verified_gamma > result.verified_gamma:
+                result = warm
+        if result.coefficients is not None and result.verified_gamma > 0.0:
+            starts.append(_Start(result, given.label))
+    return starts, solves
+
+
+def _warm_result(problem: StackedProblem, q_filter, structure: Structure,
+                 at_poles: FixedPoleResult) -> FixedPoleResult | None:
+    """The given filter as a :class:`FixedPoleResult` (its exact coefficients, verified).
+
+    The grid of ``at_poles`` (the design at the same poles) is kept for the pole
+    search, which starts from the scaled form of the filter.  The coefficients
+    returned are the given ones bit for bit or their rounding through the scaled
+    form, whichever the evaluator certifies higher (the same transfer function: the
+    two figures differ by the evaluator's tolerance, measured up to 2e-12 relative),
+    verified as they will be returned.
+    """
+    q = structure.internal_model_order
+    m = structure.order - structure.relative_degree
+    try:
+        scaled = ScaledFilter.from_denominator(q_filter.denominator, structure,
+                                               q_filter.numerator[q + 1:m + 1])
+        candidates = [q_filter, scaled.coefficients()]
+    except QconvexError:
+        return None
+    gammas = [candidate_gamma(problem, candidate) for candidate in candidates]
+    best = int(np.argmax(gammas))
+    coefficients, gamma = candidates[best], gammas[best]
+    if not gamma > 0.0:
+        return None
+    return dataclasses.replace(
+        at_poles, filter=scaled, coefficients=coefficients, verified_gamma=gamma,
+        gridded_gamma=max(gamma, at_poles.gridded_gamma), upper=None, status=Status.CONVERGED,
+        message="the given filter (a lower order embedded): its own verified gamma",
+        certified=not problem.is_frequency_data)
+
+
+def _certify_starts(starts: list[_Start], count: int, options: ConvexRouteOptions,
+                    problem: StackedProblem, deadline: Deadline) -> tuple[list[_Start], int]:
+    """The screened starts (scan designs checked on the base grid only) certified.
+
+    The scans rank their bandwidths by the gamma on the base grid and its fine
+    windows (:attr:`FixedPoleSettings.screen`): one exact evaluation per scan point
+    cost more than its cone solves (measured on the two-inertia joint, Omega(5, 2, 1):
+    36 evaluations, 1.2 of 2.7 s).  Only the starts the pole search refines are
+    certified here, on the grid their screening found.  Returns (the starts with
+    certified designs, cone solves spent); a start whose certification finds no
+    filter is dropped unless it is the only one.
+    """
+    certified, solves = [], 0
+    settings = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    for start in starts:
+        if len(certified) >= count:
+            break
+        if start.result.certified or problem.is_frequency_data:
+            certified.append(start)
+            continue
+        result = design_fixed_poles(problem, start.result.filter, settings, deadline,
+                                    active=start.result.active_grid)
+        solves += result.n_solves
+        if result.coefficients is not None and result.verified_gamma > 0.0:
+            certified.append(dataclasses.replace(start, result=result))
+        elif start.result.coefficients is not None and deadline.expired():
+            # no time to refine the grid: the screened filter itself, evaluated exactly
+            gamma = candidate_gamma(problem, start.result.coefficients)
+            if gamma > 0.0:
+                certified.append(dataclasses.replace(start, result=dataclasses.replace(
+                    start.result, verified_gamma=gamma, certified=True,
+                    message="screened filter, evaluated after the time limit")))
+    return certified, solves
 
 
 def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedProblem,
             deadline: Deadline, settings: FixedPoleSettings, solves: int,
             hinf_gamma: float | None, hinf_note: str, limit_upper: float | None,
-            updates: int | None) -> PoleChoice:
-    """Run the pole search from each start (best first) and keep the best verified design."""
+            updates: int | None, given: list[_Start] | None = None) -> PoleChoice:
+    """Run the pole search from each start (best first) and keep the best verified design.
+
+    ``given``: the certified extra starts; one that was not refined still wins when
+    its verified gamma beats every refined result (so a given filter is never lost).
+    """
     winner, path, n_updates = starts[0], (starts[0].result.verified_gamma,), 0
     result = winner.result
     status, message = result.status, result.message
@@ -358,6 +481,12 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
             result, path = final, (final.verified_gamma,)
             if not method:
                 status, message = final.status, final.message
+    for start in given or ():
+        if start.result.verified_gamma > result.verified_gamma and not start.loose:
+            winner, result, path, n_updates = start, start.result, (start.result.verified_gamma,), 0
+            reached.append((start.label, start.result.verified_gamma))
+            status, message = Status.CONVERGED, (
+                f"{start.label} (not refined) kept: its verified gamma beats the refined starts")
     if status is Status.CONVERGED and deadline.expired():
         # a search step (bandwidth scan, pole search) was cut short or skipped
         status, message = Status.TIME_LIMIT, (f"time limit of {deadline.time_limit} s reached"
@@ -423,7 +552,9 @@ def _reduced_start(options: ConvexRouteOptions, problem: StackedProblem, structu
             np.array([-start_poles.threshold], dtype=complex)
     else:
         shape = drop_fastest(start_poles.slow_poles, n)
-    loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    loose = dataclasses.replace(
+        options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE)),
+        screen=not refine)
     search = scale_search(problem, structure, shape, loose, deadline, options.scan_points,
                           REDUCED_SCALE_RANGE, SCAN_TOLERANCE, refine=refine)
     if search.result is None or search.result.coefficients is None:
@@ -441,7 +572,9 @@ def _family_starts(options: ConvexRouteOptions, problem: StackedProblem, structu
     starts of the families that admit a filter, cone solves spent).
     """
     families = (options.poles,) if isinstance(options.poles, str) else options.families
-    loose = options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE))
+    loose = dataclasses.replace(
+        options.fixed_pole_settings(tolerance=max(options.tolerance, SCAN_TOLERANCE)),
+        screen=not refine)
     starts = []
     solves = 0
     for name in families:
