@@ -19,7 +19,7 @@ from qconvex import (
     integral_weight,
     makeweight,
 )
-from qconvex.errors import InvalidGridError, InvalidStructureError
+from qconvex.errors import InvalidGridError, InvalidStructureError, InvalidWeightError
 from qconvex.sampled import (
     SampledDesign,
     SampledEvaluation,
@@ -158,25 +158,31 @@ def test_plot_stays_below_nyquist():
 # -- errors ------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("method", ["lmi", "hinf"])
-def test_continuous_only_methods_are_refused(method):
-    with pytest.raises(ValueError, match="continuous-time filters only"):
-        design(tustin_problem(1e-3), TINY, method=method)
+@pytest.mark.parametrize("method, options", [("lmi", {"poles": "binomial", "bandwidth": 300.0}),
+                                             ("hinf", {})])
+def test_grid_only_problems_refuse_the_grid_free_methods(method, options):
+    ts = 1e-3
+    problem = SampledProblem(discrete_integral_weight(0, 5.0, ts), W_TD, ts, grid_points=300)
+    with pytest.raises(InvalidWeightError, match="rational"):
+        design(problem, TINY, method=method, **options)
 
 
-def test_the_continuous_hinf_start_is_refused():
-    with pytest.raises(ValueError, match="hinf_start=True is not available"):
-        design(tustin_problem(1e-3), TINY, method="socp", hinf_start=True)
-    with pytest.raises(ValueError, match="poles='hinf' is not available"):
-        design(tustin_problem(1e-3), TINY, method="socp", poles="hinf")
-    result = design(tustin_problem(1e-3), TINY, method="socp", pole_updates=0)
-    assert result.details.pole_source == "bandwidth search" and not result.details.hinf_note
+def test_the_sampled_hinf_start_is_the_default():
+    problem = tustin_problem(1e-3)
+    result = design(problem, TINY, method="socp", pole_updates=0)
+    assert result.details.hinf_start_gamma is not None and "H-infinity Q" in result.details.hinf_note
+    # the certified bound of the sampled limit bounds the searched design
+    assert result.bracket.upper is not None and result.gamma <= result.bracket.upper
+    fixed = design(problem, TINY, method="socp", poles="hinf")
+    assert fixed.details.pole_source == "hinf" and fixed.delta_filter.is_stable
+    families = design(problem, TINY, method="socp", pole_updates=0, hinf_start=False)
+    assert families.details.pole_source == "bandwidth search" and not families.details.hinf_note
 
 
 def test_unknown_options_and_methods():
     with pytest.raises(TypeError, match="unknown option"):
         design(tustin_problem(1e-3), TINY, method="socp", sampling_time=1e-3)
-    with pytest.raises(ValueError, match="continuous-time filters only"):
+    with pytest.raises(ValueError, match="unknown method"):
         design(tustin_problem(1e-3), TINY, method="nonsense")
 
 

@@ -29,6 +29,12 @@ missing poles are *moved* to that threshold, ARTEFACT_RATIO x highest corner: re
 poles faster than everything the weights describe, where the SOCP can still use
 them for roll-off.
 
+A sampled problem (a :mod:`domain <qconvex.domains>` with a ``sampling_time``:
+filters in the delta operator, stable inside the disc |1 + Ts p| < 1) caps the
+threshold at 1 / Ts: a delta-pole beyond it is a z-pole left of z = 0 (the
+synthesis' runaway pole sits near z = -1), and the moved poles go to z = 0, the
+fastest stable pole; its balanced truncation is the discrete-time one.
+
 Reduction to order n
 --------------------
 * n >= r: the r slow poles, plus the moved ones;
@@ -63,6 +69,7 @@ import scipy.linalg
 import slycot
 from numpy.typing import ArrayLike, NDArray
 
+from ..domains import domain_of
 from ..errors import SolverError
 from ..limits import Deadline
 from ..problem import InnerLoopProblem
@@ -165,11 +172,20 @@ def split_artefacts(coefficients: FilterCoefficients, threshold: float) -> tuple
     return t11, bz[:slow] - x @ bz[slow:], cz[:, :slow], artefacts
 
 
-def _truncated_poles(a: NDArray, b: NDArray, c: NDArray, order: int) -> NDArray:
-    """Poles (in s') of the order-n balanced truncation of (a, b, c) (SLICOT AB09AD)."""
+def _truncated_poles(a: NDArray, b: NDArray, c: NDArray, order: int,
+                     step: float | None = None) -> NDArray:
+    """Poles (in s') of the order-n balanced truncation of (a, b, c) (SLICOT AB09AD).
+
+    ``step``: for a delta-operator realisation, Ts / (the scale of s'): the
+    truncation is then the discrete-time one of (I + step a, step b, c), and its
+    z-poles are returned as (z - 1) / step.
+    """
     n = a.shape[0]
+    dico = "C" if step is None else "D"
+    if step is not None:
+        a, b = np.eye(n) + step * a, step * b
     try:
-        nr, a_r, *_ = slycot.ab09ad("C", "B", "N", n, 1, 1, a.copy(), b.copy(), c.copy(),
+        nr, a_r, *_ = slycot.ab09ad(dico, "B", "N", n, 1, 1, a.copy(), b.copy(), c.copy(),
                                     nr=order, tol=0.0)
     except Exception as error:  # slycot raises its own error classes
         raise SolverError(f"balanced truncation (AB09AD) of the H-infinity Q failed: {error}",
@@ -180,7 +196,8 @@ def _truncated_poles(a: NDArray, b: NDArray, c: NDArray, order: int) -> NDArray:
             f"slow part is of minimal order {nr})",
             bracket=GammaBracket(0.0, None), status=Status.SOLVER_FAILED,
         )
-    return np.linalg.eigvals(a_r[:nr, :nr])
+    poles = np.linalg.eigvals(a_r[:nr, :nr])
+    return poles if step is None else (poles - 1.0) / step
 
 
 def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadline,
@@ -232,6 +249,9 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
     corners = problem.characteristic_frequencies()
     top = float(corners[-1]) if corners.size else coefficients.frequency_scale
     threshold = artefact_ratio * top
+    sampling_time = getattr(domain_of(problem), "sampling_time", None)
+    if sampling_time is not None:
+        threshold = min(threshold, 1.0 / sampling_time)   # z = 0 (see the module notes)
     a, b, c, artefacts = split_artefacts(coefficients, threshold)
     w0 = coefficients.frequency_scale
     r = a.shape[0]
@@ -240,7 +260,8 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
         poles = np.concatenate([slow_poles, np.full(n - r, -threshold, dtype=complex)])
         reduction = "slow poles" if n == r else "slow poles + moved"
     else:
-        poles = _truncated_poles(a, b, c, n) * w0
+        step = None if sampling_time is None else sampling_time * w0
+        poles = _truncated_poles(a, b, c, n, step) * w0
         reduction = "balanced truncation"
     return HinfPoles(
         poles=poles, reduction=reduction,

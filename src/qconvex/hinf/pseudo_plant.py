@@ -52,12 +52,17 @@ __all__ = [
     "validate_pseudo_plant",
     "pseudo_plant_relative_degree",
     "inverse_magnitude",
+    "all_pass_pseudo_plant",
 ]
 
 
 @dataclass(frozen=True)
 class PseudoPlant:
-    """A stable, minimum-phase pseudo plant P~ = gain prod(s - z) / prod(s - p).
+    """A stable pseudo plant P~ = gain prod(s - z) / prod(s - p).
+
+    Minimum phase when it comes from :func:`default_pseudo_plant` or
+    :func:`validate_pseudo_plant`; :func:`all_pass_pseudo_plant` builds one whose
+    zeros in the right half plane are structural (Q = P~ Y has them exactly).
 
     Attributes
     ----------
@@ -69,6 +74,9 @@ class PseudoPlant:
         P~ as a python-control object.
     pole : float or None
         The repeated pole p of the default P~ = 1/(s/p + 1)^k (None for a user P~).
+    label : str
+        The description of a pseudo plant built for a purpose ("" otherwise: see
+        :meth:`describe`).
     """
 
     zeros: NDArray[np.complex128]
@@ -76,6 +84,7 @@ class PseudoPlant:
     gain: float
     system: control.TransferFunction = field(repr=False)
     pole: float | None = None
+    label: str = ""
 
     @property
     def relative_degree(self) -> int:
@@ -96,6 +105,8 @@ class PseudoPlant:
 
     def describe(self) -> str:
         """A one-line description for the design summary."""
+        if self.label:
+            return self.label
         if self.pole is not None:
             if self.relative_degree == 0:
                 return "P~ = 1"
@@ -136,6 +147,59 @@ def default_pseudo_plant(relative_degree: int, pole: float) -> PseudoPlant:
     for _ in range(int(relative_degree)):
         system = system * factor
     return PseudoPlant(np.zeros(0, dtype=complex), poles, float(p ** relative_degree), system, p)
+
+
+def all_pass_pseudo_plant(count: int, zero: float) -> PseudoPlant:
+    """P~(s) = ((c - s) / (c + s))^count: stable, all-pass, with count zeros at s = c > 0.
+
+    With this pseudo plant Q = P~ Y, Y stable and proper, ranges over exactly the
+    stable proper Q that vanish ``count`` times at s = c: such a Q gives
+    Y = Q (c + s)^count / (c - s)^count, stable (the zeros cancel the factor
+    (c - s)^-count) and proper (P~ is biproper); conversely P~ Y has the zeros.  Its
+    relative degree is 0, so the structure's relative degree is carried by the zeros,
+    not by the roll-off (the bilinear image of a sampled problem: the k samples of
+    delay of Q(z) are k zeros of Q(w) at w = 2 / Ts, :mod:`qconvex.sampled.hinf`).
+
+    Parameters
+    ----------
+    count : int
+        Number of zeros, >= 1.
+    zero : float
+        c > 0 (rad/s).
+
+    Returns
+    -------
+    PseudoPlant
+
+    Raises
+    ------
+    ValueError
+        If count < 1 or c is not finite and positive.
+
+    References
+    ----------
+    .. [1] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+       Hall, 1996, the Youla parametrisation of the stabilising controllers of a
+       stable plant.
+
+    Examples
+    --------
+    >>> plant = all_pass_pseudo_plant(2, 100.0)
+    >>> plant.relative_degree, plant.zeros.real.tolist(), plant.dc_gain
+    (0, [100.0, 100.0], 1.0)
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise ValueError(f"the all-pass pseudo plant needs count >= 1 zeros, got {count!r}")
+    if not (np.isfinite(zero) and zero > 0):
+        raise ValueError(f"the all-pass zero must be finite and > 0 rad/s, got {zero!r}")
+    c = float(zero)
+    factor = control.tf([-1.0, c], [1.0, c])
+    system = control.tf([1.0], [1.0])
+    for _ in range(int(count)):
+        system = system * factor
+    label = f"P~ = ((c - s)/(c + s))^{int(count)}, c = {c:.6g} rad/s"
+    return PseudoPlant(np.full(int(count), c, dtype=complex), np.full(int(count), -c, dtype=complex),
+                       float((-1.0) ** int(count)), system, None, label)
 
 
 def validate_pseudo_plant(system: object) -> PseudoPlant:

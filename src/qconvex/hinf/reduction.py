@@ -41,6 +41,15 @@ q + 1 zeros at s = 0 and the relative degree stays k), and refits the numerator 
 that denominator as above; the best verified of these is returned, so the raised
 filter is never worse than the full-order one.
 
+Other domains
+-------------
+:func:`fit_numerator` and :func:`raise_order` evaluate the rows at the problem's
+evaluation variable (:mod:`qconvex.domains`: s = j w, or delta(e^(j w Ts)) for a
+sampled problem, whose filters are polynomials in delta) on the problem's own
+grid, and :func:`raise_order` takes the added poles where the caller puts them (a
+sampled problem: z = 0, delta = -1/Ts, the fastest stable pole); the reduction of
+a sampled filter itself is :func:`qconvex.sampled.hinf.reduce_sampled_filter`.
+
 Selection
 ---------
 Candidates are ranked by the gamma of (29) on the fit grid
@@ -65,16 +74,17 @@ import scipy.optimize
 import slycot
 from numpy.typing import NDArray
 
+from ..domains import domain_of
 from ..evaluation import candidate_gamma, gridded_gamma
 from ..families import family_denominator
-from ..grids import frequency_grid
 from ..limits import Deadline, DeadlineExpired
 from ..problem import StackedProblem
 from ..qfilter import FilterCoefficients, make_q_filter
 from ..structure import Structure
 from .internal_model import CandidateError
 
-__all__ = ["ReducedFilter", "reduce_filter", "raise_order", "balanced_denominator",
+__all__ = ["ReducedFilter", "reduce_filter", "raise_order", "balanced_denominator", "fit_numerator",
+           "fit_grid",
            "REDUCTION_WEIGHTS", "RAISED_POLE_RATIO"]
 
 #: Multiples of the full-order gamma used as the weight of the W_C row in the fit.
@@ -83,6 +93,8 @@ REDUCTION_WEIGHTS = (1.0, 0.1, 0.01)
 LAWSON_ITERATIONS = 25
 #: Points of the fit grid (before the weights' corners are merged in).
 FIT_GRID_POINTS = 300
+#: Decades of the fit grid below (and, in continuous time, above) the band.
+FIT_GRID_DECADES = 3.0
 #: The pole scale alpha is scanned over 10^ALPHA_RANGE[0] .. 10^ALPHA_RANGE[1].
 ALPHA_RANGE = (-3.0, 1.0)
 #: Points of the alpha scan.
@@ -181,10 +193,11 @@ def fit_numerator(problem: StackedProblem, denominator: NDArray, structure: Stru
     Returns
     -------
     FilterCoefficients
-        Assembled by :func:`qconvex.make_q_filter`, a_0 = 1.
+        Assembled by :func:`qconvex.make_q_filter`, a_0 = 1 (coefficients in the
+        problem's variable: s, or delta for a sampled problem).
     """
     q, m, n = structure.internal_model_order, structure.numerator_degree, structure.order
-    x = 1j * omega / w0
+    x = domain_of(problem).variable(omega) / w0
     n_r = np.polyval(denominator[::-1], x)
     free = list(range(q + 1, m + 1))
     wc_lifted = weight_gamma * problem.performance.response(omega, s_power=q + 1) / w0 ** (q + 1)
@@ -282,7 +295,7 @@ def reduce_filter(problem: StackedProblem, full: FilterCoefficients, full_gamma:
     butterworth = family_denominator("butterworth", structure.order, 1.0)  # in s', bandwidth w0
     butterworth = butterworth / butterworth[-1]
     bases = {"balanced truncation": truncated, "butterworth": butterworth}
-    omega = frequency_grid(problem, points=FIT_GRID_POINTS, include=np.abs(full.poles()))
+    omega = fit_grid(problem, np.abs(full.poles()))
     scales = 10.0 ** np.linspace(ALPHA_RANGE[0], ALPHA_RANGE[1], ALPHA_SCAN_POINTS)
     screened: list[tuple[float, str, float, float, FilterCoefficients]] = []
     try:
@@ -320,8 +333,14 @@ def reduce_filter(problem: StackedProblem, full: FilterCoefficients, full_gamma:
     return best
 
 
+def fit_grid(problem: StackedProblem, include: NDArray) -> NDArray[np.float64]:
+    """The grid of the numerator fits: :data:`FIT_GRID_POINTS` log points in the problem's domain."""
+    return domain_of(problem).frequency_grid(problem, FIT_GRID_POINTS, FIT_GRID_DECADES, include=include)
+
+
 def raise_order(problem: StackedProblem, full: FilterCoefficients, full_gamma: float,
-                structure: Structure, deadline: Deadline | None = None) -> ReducedFilter:
+                structure: Structure, deadline: Deadline | None = None,
+                added_pole: float | None = None) -> ReducedFilter:
     """A filter of the larger order n from the full-order Q (see the module docstring).
 
     Parameters
@@ -335,6 +354,10 @@ def raise_order(problem: StackedProblem, full: FilterCoefficients, full_gamma: f
         Omega(n, k, q) of the result, with the full filter's k and q.
     deadline : Deadline, optional
         Stops the numerator refits (the exact embedding is always returned).
+    added_pole : float, optional
+        p (rad/s) of the factors (1 + s/p); default RAISED_POLE_RATIO times the larger
+        of the fastest pole and the highest characteristic frequency (a sampled
+        problem passes 1 / Ts: 1 + Ts delta = z, cancelling pairs at z = 0).
 
     Returns
     -------
@@ -348,7 +371,7 @@ def raise_order(problem: StackedProblem, full: FilterCoefficients, full_gamma: f
     w0 = full.frequency_scale
     corners = problem.characteristic_frequencies()
     fastest = max(float(np.max(np.abs(full.poles()))), float(corners[-1]) if corners.size else w0)
-    pole = RAISED_POLE_RATIO * fastest
+    pole = RAISED_POLE_RATIO * fastest if added_pole is None else float(added_pole)
     factor = np.ones(1)
     for _ in range(extra):
         factor = np.convolve(factor, [1.0, 1.0 / pole])
@@ -358,7 +381,7 @@ def raise_order(problem: StackedProblem, full: FilterCoefficients, full_gamma: f
     embedded = make_q_filter(denominator, numerator[q + 1:], structure)
     best = ReducedFilter(embedded, candidate_gamma(problem, embedded), (),
                          "full order + cancelling pairs", pole / w0, full_gamma)
-    omega = frequency_grid(problem, points=FIT_GRID_POINTS, include=np.abs(full.poles()))
+    omega = fit_grid(problem, np.abs(full.poles()))
     scaled = denominator * w0 ** np.arange(denominator.size)
     scaled = scaled / scaled[-1]
     try:

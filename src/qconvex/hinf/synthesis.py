@@ -24,6 +24,19 @@ Three steps, each bounded in steps and time:
    >= e on the regularised problem: since |W_C,lambda| <= |W_C| it bounds every
    stable Q of relative degree >= k on the original problem too.
 
+Problems synthesised through an exact image
+-------------------------------------------
+A problem whose H-infinity synthesis runs on an exactly equivalent continuous-time
+problem (a sampled problem (29) and its bilinear w-plane image) hands the synthesis
+an :class:`ExactImage`: the image problem (what the generalised plant and the
+Riccati test see), a pseudo plant whose zeros carry the structure's relative
+degree (``structural_pseudo_plant`` of :func:`setup_synthesis`: central controller,
+and the relaxed bound's pseudo plant too, since it parametrises exactly the stable
+Q of that relative degree), the map of the synthesised descriptor Q into the
+original problem's variable, and the original problem, on which every candidate is
+verified.  Steps 1-3 are unchanged; nothing of this package knows the original
+problem's type.
+
 Nothing here trusts the solver's success flag alone: a gamma counts as reached only
 through a verified filter.  The module is one algorithm (the three steps share the
 set-up of the synthesis, its settings and its record of candidates) and reads best
@@ -61,7 +74,7 @@ from .internal_model import (CandidateError, filter_roots, integrator_filter, pr
                              regularised_filter)
 from .pseudo_plant import (PseudoPlant, default_pseudo_plant, inverse_magnitude,
                            pseudo_plant_relative_degree, validate_pseudo_plant)
-from .riccati import RiccatiTest, riccati_test
+from .riccati import DescriptorFilter, RiccatiTest, riccati_test
 
 __all__ = [
     "SearchSettings",
@@ -69,6 +82,7 @@ __all__ = [
     "Candidate",
     "SynthesisSetup",
     "SynthesisResult",
+    "ExactImage",
     "riccati_boundary",
     "setup_synthesis",
     "synthesize",
@@ -251,6 +265,46 @@ class SynthesisSetup:
     initial_gamma: float
     added_integrators: int = 0
     integrator_zero: float | None = None
+    relaxed_pseudo_plant: PseudoPlant | None = None
+
+
+@dataclass(frozen=True)
+class ExactImage:
+    """A problem synthesised through an exactly equivalent continuous-time problem.
+
+    See "Problems synthesised through an exact image" in the module notes; the
+    sampled problem (29) builds one (:mod:`qconvex.sampled.hinf`).
+
+    Attributes
+    ----------
+    problem : StackedProblem
+        The image: rational continuous-time weights, the same H-infinity norms as
+        the original for every filter.
+    original : object
+        The problem the candidates are verified on (:func:`qconvex.evaluate`
+        dispatches on its type) and the reduction works on.
+    pseudo_plant : PseudoPlant
+        Stable; Q = P~ Y, Y stable, ranges over exactly the filters of the
+        structure's relative degree in the original problem.
+    to_original : callable
+        DescriptorFilter (Q in the image's scaled variable) -> DescriptorFilter (Q in
+        the original's scaled variable, same frequency scale), strictly proper with
+        the structure's relative degree.
+    reduce, raise_order : callable
+        ``(original, full, full_gamma, structure, deadline) -> ReducedFilter`` for
+        ``reduce_order=True`` below and above the full order (as
+        :func:`qconvex.hinf.reduction.reduce_filter` and ``raise_order``).
+    description : str
+        One line for the design's record.
+    """
+
+    problem: StackedProblem
+    original: object
+    pseudo_plant: PseudoPlant
+    to_original: Callable[[DescriptorFilter], DescriptorFilter]
+    reduce: Callable[..., object]
+    raise_order: Callable[..., object]
+    description: str = ""
 
 
 @dataclass(frozen=True)
@@ -282,6 +336,7 @@ class SynthesisResult:
     relaxed: BoundarySearch | None
     status: Status
     message: str
+    image: ExactImage | None = None
 
     @property
     def riccati_tests(self) -> int:
@@ -344,6 +399,7 @@ def setup_synthesis(
     frequency_scale: float | None = None,
     internal_model: str = "integrators",
     gamma_bracket: tuple[float, float] | None = None,
+    structural_pseudo_plant: PseudoPlant | None = None,
 ) -> SynthesisSetup:
     """Resolve the defaults and build the generalised plant of (6).
 
@@ -370,6 +426,11 @@ def setup_synthesis(
         (10) or the regularised Q.
     gamma_bracket : tuple of float, optional
         Initial guess; its geometric mean starts the search.
+    structural_pseudo_plant : PseudoPlant, optional
+        A stable pseudo plant (not necessarily minimum phase) whose zeros carry the
+        structure's relative degree, used as it is with the central controller and
+        for the relaxed bound (an :class:`ExactImage`'s).  Excludes ``pseudo_plant``
+        and ``pseudo_plant_pole``.
 
     Notes
     -----
@@ -409,7 +470,11 @@ def setup_synthesis(
     lam = _positive("regularisation", regularisation) if regularisation is not None \
         else REGULARISATION_RATIO * lowest
     performance_biproper = performance.excess == 0  # W_C(inf) != 0, integrators or not
-    if pseudo_plant is None:
+    if structural_pseudo_plant is not None:
+        if pseudo_plant is not None or pseudo_plant_pole is not None:
+            raise ValueError("a structural pseudo plant excludes pseudo_plant and pseudo_plant_pole")
+        plant_model, kp, central = structural_pseudo_plant, structural_pseudo_plant.relative_degree, True
+    elif pseudo_plant is None:
         kp, central = pseudo_plant_relative_degree(k, robustness.excess, performance_biproper)
         pole = _positive("pseudo_plant_pole", pseudo_plant_pole) if pseudo_plant_pole is not None else w0
         plant_model = default_pseudo_plant(kp, pole)
@@ -442,7 +507,8 @@ def setup_synthesis(
         initial = math.sqrt(low * high)
     else:
         initial = _initial_gamma(problem, w0)
-    return SynthesisSetup(plant, central, k, q, internal_model, initial, max(added, 0), mu)
+    return SynthesisSetup(plant, central, k, q, internal_model, initial, max(added, 0), mu,
+                          structural_pseudo_plant)
 
 
 def _with_integral_factors(problem: StackedProblem, count: int, zero: float) -> StackedProblem:
@@ -612,8 +678,12 @@ def _probe_certain_rejection(tester: _Tester, settings: SearchSettings) -> None:
         step *= settings.bracket_factor
 
 
-def _candidate(problem: StackedProblem, setup: SynthesisSetup, gamma: float) -> Candidate:
+def _candidate(problem: StackedProblem, setup: SynthesisSetup, gamma: float,
+               to_original: Callable[[DescriptorFilter], DescriptorFilter] | None = None) -> Candidate:
     """Build and verify the filter of the Riccati solution at ``gamma``.
+
+    ``to_original`` maps the synthesised Q into the variable of ``problem`` (an
+    :class:`ExactImage`'s map; None: the synthesis problem itself).
 
     Under the (10) treatment two constructions are tried: the integrator filter (10')
     and, when that one fails verification (gamma 0), the projected filter (the
@@ -625,7 +695,8 @@ def _candidate(problem: StackedProblem, setup: SynthesisSetup, gamma: float) -> 
     if not test.feasible or test.filter is None:
         return Candidate(gamma, 0.0, None, f"Riccati test: {test.reason}")
     try:
-        roots = filter_roots(test.filter, setup.relative_degree)
+        descriptor = test.filter if to_original is None else to_original(test.filter)
+        roots = filter_roots(descriptor, setup.relative_degree)
     except CandidateError as error:
         return Candidate(gamma, 0.0, None, str(error))
     fastest = roots.fastest_pole()
@@ -682,6 +753,8 @@ def _relaxed_plant(problem: StackedProblem, setup: SynthesisSetup) -> Generalize
     plant = setup.plant
     excess = max(robustness.excess, 0)
     common = min(_zeros_at_origin(performance), _zeros_at_origin(robustness))
+    if setup.relaxed_pseudo_plant is not None:
+        return _structural_relaxed_plant(problem, setup, performance, robustness, common)
     if plant.control_effort == 0.0 and plant.pseudo_plant.relative_degree == excess \
             and setup.added_integrators == 0 and common == 0:
         return plant
@@ -689,6 +762,37 @@ def _relaxed_plant(problem: StackedProblem, setup: SynthesisSetup) -> Generalize
     if robustness.excess < 0 and not biproper_wc:
         return None  # D12 = 0 without an effort row: no certified bound
     relaxed = default_pseudo_plant(excess, plant.pseudo_plant.pole or plant.frequency_scale)
+    control_weights = None
+    if common:
+        corners = problem.characteristic_frequencies()
+        shift = ORIGIN_ZERO_SHIFT * (float(corners[0]) if corners.size else plant.frequency_scale)
+        control_weights = (_shifted_origin_zeros(performance, common, shift),
+                           _shifted_origin_zeros(robustness, common, shift))
+    try:
+        return build_generalized_plant(problem, relaxed, plant.frequency_scale,
+                                       plant.regularisation, 0.0, control_weights)
+    except (InvalidStructureError, ValueError):
+        return None
+
+
+def _structural_relaxed_plant(problem: StackedProblem, setup: SynthesisSetup,
+                              performance: RationalWeight, robustness: RationalWeight,
+                              common: int) -> GeneralizedPlant | None:
+    """The relaxed plant with the structural pseudo plant (an :class:`ExactImage`'s).
+
+    Q = P~ Y with that P~ is every stable Q of the structure's relative degree, so the
+    relaxation only drops the control-effort row and the added integral factors
+    (and moves common zeros at s = 0 as in :func:`_relaxed_plant`).  None when D12 is
+    rank deficient without the effort row.
+    """
+    plant, relaxed = setup.plant, setup.relaxed_pseudo_plant
+    assert relaxed is not None
+    if plant.control_effort == 0.0 and plant.pseudo_plant is relaxed \
+            and setup.added_integrators == 0 and common == 0:
+        return plant
+    kp = relaxed.relative_degree
+    if robustness.excess < kp and (performance.excess != 0 or kp > 0):
+        return None  # D12 = 0 without an effort row: no certified bound
     control_weights = None
     if common:
         corners = problem.characteristic_frequencies()
@@ -746,8 +850,23 @@ def synthesize(
     settings: SearchSettings,
     deadline: Deadline,
     certify_upper: bool = True,
+    image: ExactImage | None = None,
 ) -> SynthesisResult:
     """Run the boundary search, the verified candidates and the certified bound.
+
+    Parameters
+    ----------
+    problem : StackedProblem
+        The synthesis problem (``image.problem`` for an exact image).
+    setup : SynthesisSetup
+        From :func:`setup_synthesis` on ``problem``.
+    settings : SearchSettings
+    deadline : Deadline
+    certify_upper : bool, optional
+        Compute the certified upper bound (the relaxed boundary search).
+    image : ExactImage, optional
+        The candidates are mapped (``image.to_original``) and verified on
+        ``image.original``.
 
     Returns
     -------
@@ -767,7 +886,8 @@ def synthesize(
                     break
                 deadline.check()
                 gamma = boundary.lower * (1.0 - fraction)
-                candidate = _candidate(problem, setup, gamma)
+                candidate = _candidate(problem, setup, gamma) if image is None else \
+                    _candidate(image.original, setup, gamma, image.to_original)
                 candidates.append(candidate)
                 if candidate.verified_gamma >= (1.0 - settings.acceptance) * gamma:
                     break
@@ -793,4 +913,4 @@ def synthesize(
         status = Status.SOLVER_FAILED
         message = "no candidate passed verification: " + "; ".join(
             f"gamma_s={c.synthesis_gamma:.6g}: {c.message or 'gamma 0'}" for c in candidates)
-    return SynthesisResult(setup, boundary, tuple(candidates), best, relaxed, status, message)
+    return SynthesisResult(setup, boundary, tuple(candidates), best, relaxed, status, message, image)

@@ -26,6 +26,15 @@ What the returned filter honours
   has), and against exact integrators of W_C its verified gamma is 0 (``design``
   then raises InfeasibleError).
 
+Sampled problems
+----------------
+A problem with an exact continuous-time image (a method ``hinf_image(structure)``
+returning a :class:`qconvex.hinf.synthesis.ExactImage`, as
+:class:`qconvex.sampled.SampledProblem` has) is synthesised on the image with the
+image's structural pseudo plant, and every candidate is mapped back and verified on
+the problem itself (:mod:`qconvex.sampled.hinf`); ``pseudo_plant`` and
+``pseudo_plant_pole`` do not apply there, the other options refer to the image.
+
 Figures in the Design
 ---------------------
 ``design.gamma`` is the verified gamma (the evaluator's).  ``design.claimed_gamma``
@@ -54,8 +63,8 @@ from typing import ClassVar
 from ..errors import InfeasibleError, SolverError, TimeLimitError
 from ..hinf.internal_model import CandidateError
 from ..hinf.reduction import raise_order, reduce_filter
-from ..hinf.synthesis import (INTERNAL_MODELS, SearchSettings, SynthesisResult, setup_synthesis,
-                              synthesize)
+from ..hinf.synthesis import (INTERNAL_MODELS, ExactImage, SearchSettings, SynthesisResult,
+                              setup_synthesis, synthesize)
 from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import GammaBracket, RouteDetails, SolverStatistics, Status
@@ -196,6 +205,7 @@ class HinfRoute(Route):
 
     name: ClassVar[str] = "hinf"
     needs_rational_weights: ClassVar[bool] = True
+    designs_sampled: ClassVar[bool] = True
     solves_closed_loop: ClassVar[bool] = True
     pseudo_plant: object = None
     pseudo_plant_pole: float | None = None
@@ -255,6 +265,20 @@ class HinfRoute(Route):
 
     def synthesize(self, problem: StackedProblem, structure: Structure, deadline: Deadline) -> SynthesisResult:
         """Run the synthesis (without reduction); see :func:`qconvex.hinf.synthesis.synthesize`."""
+        image = _exact_image(problem, structure)
+        if image is not None:
+            if self.pseudo_plant is not None or self.pseudo_plant_pole is not None:
+                raise ValueError(
+                    f"pseudo_plant and pseudo_plant_pole do not apply to a {type(problem).__name__}: "
+                    f"its synthesis uses the exact pseudo plant of its image ({image.description})")
+            setup = setup_synthesis(
+                image.problem, structure, regularisation=self.regularisation,
+                control_effort=self.control_effort, frequency_scale=self.frequency_scale,
+                internal_model=self.internal_model, gamma_bracket=self.gamma_bracket,
+                structural_pseudo_plant=image.pseudo_plant,
+            )
+            return synthesize(image.problem, setup, self.settings(), deadline, self.certify_upper,
+                              image=image)
         setup = setup_synthesis(
             problem, structure, pseudo_plant=self.pseudo_plant,
             pseudo_plant_pole=self.pseudo_plant_pole, regularisation=self.regularisation,
@@ -287,7 +311,11 @@ class HinfRoute(Route):
         if self.reduce_order and coefficients.order != structure.order:
             # to order n: balanced truncation below the full order, cancelling pole-zero
             # pairs (and a refitted numerator) above it
-            change = reduce_filter if coefficients.order > structure.order else raise_order
+            image = result.image
+            if image is None:
+                change = reduce_filter if coefficients.order > structure.order else raise_order
+            else:
+                change = image.reduce if coefficients.order > structure.order else image.raise_order
             try:
                 reduced = change(problem, coefficients, gamma, structure, deadline)
             except CandidateError as error:
@@ -337,3 +365,9 @@ class HinfRoute(Route):
             upper_bound=result.certified_upper, n_solves=result.riccati_tests,
             n_iterations=result.boundary.tests, status=status, message=message, details=details,
         )
+
+
+def _exact_image(problem: object, structure: Structure) -> ExactImage | None:
+    """The problem's exact continuous-time image for the synthesis, if it has one."""
+    build = getattr(problem, "hinf_image", None)
+    return None if build is None else build(structure)

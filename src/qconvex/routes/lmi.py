@@ -9,6 +9,11 @@ numerator is then found by the gamma search on the KYP SDP of
 With ``warm_start=True`` the certified SOCP filter at the same poles is the first
 lower bound, so the LMI only has to close the bracket.  Rational weights only.
 
+A sampled problem (:class:`qconvex.sampled.SampledProblem`, filters in the delta
+operator) is solved with the discrete bounded-real lemma written in delta
+(:mod:`qconvex.convex.lmi_discrete`), its rows realised from the weights as rational
+functions of delta (the problem's ``delta_plane``): grid-free on the whole unit circle.
+
 References
 ----------
 .. [1] P. Gahinet and P. Apkarian, "A linear matrix inequality approach to
@@ -26,7 +31,7 @@ from typing import ClassVar
 import numpy as np
 
 from ..errors import InvalidWeightError, SolverError, TimeLimitError
-from ..grids import frequency_grid
+from ..domains import domain_of
 from ..limits import Deadline
 from ..problem import InnerLoopProblem
 from ..results import GammaBracket, Status
@@ -34,6 +39,7 @@ from ..structure import Structure
 from ..convex.frequency_data import affine_rows, apply_step
 from ..convex.gamma_search import GammaSearchSettings, search_gamma
 from ..convex.lmi import LmiProgram, affine_realization, exact_gamma
+from ..convex.lmi_discrete import DeltaLmiProgram
 from ..convex.parametrization import ScaledFilter
 from ..convex.socp import SolverSettings
 from .base import RouteOutcome
@@ -69,6 +75,7 @@ class LmiRoute(ConvexRouteOptions):
 
     name: ClassVar[str] = "lmi"
     needs_rational_weights: ClassVar[bool] = True
+    designs_sampled: ClassVar[bool] = True
     warm_start: bool = True
 
     def __post_init__(self) -> None:
@@ -89,12 +96,18 @@ class LmiRoute(ConvexRouteOptions):
         denominator = ScaledFilter(structure, fixed.filter.frequency_scale,
                                    fixed.filter.denominator,
                                    np.zeros(structure.free_coefficients))
-        omega = frequency_grid(problem, BASIS_GRID_POINTS, self.grid_decades,
-                               include=np.abs(denominator.poles()))
+        domain = domain_of(problem)
+        omega = domain.frequency_grid(problem, BASIS_GRID_POINTS, self.grid_decades,
+                                      include=np.abs(denominator.poles()))
         transform = affine_rows(problem, denominator, omega).conditioning_transform()
-        system = affine_realization(problem, denominator, transform)
-        program = LmiProgram(system, SolverSettings(max_iterations=self.solver_max_iterations,
-                                                    time_limit=self.solver_time_limit))
+        solver = SolverSettings(max_iterations=self.solver_max_iterations,
+                                time_limit=self.solver_time_limit)
+        sampling_time = getattr(domain, "sampling_time", None)
+        if sampling_time is None:
+            program = LmiProgram(affine_realization(problem, denominator, transform), solver)
+        else:  # delta operator: the rows realised in delta, the discrete bounded-real lemma
+            system = affine_realization(problem.delta_plane, denominator, transform)
+            program = DeltaLmiProgram(system, sampling_time * denominator.frequency_scale, solver)
         lower, best = 0.0, None
         if self.warm_start and fixed.coefficients is not None:
             best = np.linalg.solve(transform, fixed.filter.free_numerator) \

@@ -18,18 +18,20 @@ problem).  :func:`design_sampled` then does what :func:`qconvex.design` does for
    grid for grid-only problems);
 4. return a :class:`~qconvex.sampled.SampledDesign` whose ``gamma`` is that figure.
 
-Methods: ``"socp"`` (fixed poles given as delta-poles, a family at a bandwidth, or
-searched; pole updates; grid refinement against the continuous-circle certificate)
-and the classical ``"binomial"``, ``"butterworth"``, ``"bessel"`` (the family's
-denominator in delta, tuned by bandwidth).  ``"lmi"`` and ``"hinf"`` design
-continuous-time filters (a continuous KYP lemma, continuous Riccati equations) and are
-refused.
+Methods: ``"socp"`` (fixed poles given as delta-poles, a family at a bandwidth,
+``"hinf"``, or searched; pole updates; grid refinement against the
+continuous-circle certificate), ``"lmi"`` (the same poles, the numerator from the
+discrete bounded-real lemma in the delta operator, grid-free:
+:mod:`qconvex.convex.lmi_discrete`), ``"hinf"`` (the paper's synthesis on the exact
+w-plane image, k samples of delay as k zeros of the pseudo plant at w = 2/Ts:
+:mod:`qconvex.sampled.hinf`) and the classical ``"binomial"``, ``"butterworth"``,
+``"bessel"`` (the family's denominator in delta, tuned by bandwidth).
 
-Options are those of the route (e.g. :class:`qconvex.routes.socp.SocpRoute`), with
-two differences: ``poles`` and ``denominator`` are in delta (rad/s-like;
-z_p = 1 + Ts p), so the continuous choice carries over as Ts -> 0; and the SOCP
-route's continuous H-infinity start is off (``hinf_start=False``, ``poles="hinf"``
-refused): it synthesises a continuous Q whose certified bound does not bound Q(z).
+Options are those of the route (e.g. :class:`qconvex.routes.socp.SocpRoute`);
+``poles`` and ``denominator`` are in delta (rad/s-like; z_p = 1 + Ts p), so the
+continuous choice carries over as Ts -> 0.  The default pole search of the convex
+routes starts, as in continuous time, from the poles of the sampled H-infinity Q
+and stops early at its certified bound on the circle (``hinf_start``).
 
 References
 ----------
@@ -42,6 +44,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InfeasibleError, InvalidStructureError
+from ..physical_limit import LimitFamily, register_limit_family
 from ..pipeline import ROUTES, make_route, register_designer, run_route
 from ..results import GammaBracket, Status
 from ..structure import Structure
@@ -80,24 +83,6 @@ def _check_fixed_poles(route: object, problem: SampledProblem, structure: Struct
         )
 
 
-def _sampled_options(method: str, options: dict) -> dict:
-    """The route options for a sampled problem: no continuous H-infinity start.
-
-    The SOCP route's H-infinity start synthesises a *continuous-time* Q and uses its
-    certified bound to stop the search; neither applies to Q(z), so ``hinf_start``
-    defaults to False and ``poles="hinf"`` is refused.
-    """
-    if method != "socp":
-        return dict(options)
-    if options.get("hinf_start", False):
-        raise ValueError("hinf_start=True is not available for a SampledProblem: the H-infinity "
-                         "route designs continuous-time filters (its bound is not a bound on Q(z))")
-    if isinstance(options.get("poles"), str) and options["poles"] == "hinf":
-        raise ValueError("poles='hinf' is not available for a SampledProblem: the H-infinity route "
-                         "designs continuous-time filters; use a family or delta-poles")
-    return {**options, "hinf_start": False}
-
-
 def design_sampled(
     problem: SampledProblem,
     structure: Structure,
@@ -129,8 +114,8 @@ def design_sampled(
     Raises
     ------
     ValueError
-        For a method that does not design sampled filters, or unknown options
-        (TypeError).
+        For an unknown method or one that does not design sampled filters (every
+        built-in method does); unknown options raise TypeError.
     InvalidStructureError
         If the structure does not fit the problem, given poles are not stable in z,
         or a route returned a filter outside the structure.
@@ -157,12 +142,11 @@ def design_sampled(
         raise TypeError(f"problem must be a SampledProblem, got {type(problem).__name__}")
     if not isinstance(structure, Structure):
         raise TypeError(f"structure must be a Structure, got {type(structure).__name__}")
-    if method not in SAMPLED_METHODS:
+    if method in ROUTES and method not in SAMPLED_METHODS:
         raise ValueError(
             f"method {method!r} designs continuous-time filters only; for a SampledProblem "
             f"choose one of {SAMPLED_METHODS}"
         )
-    options = _sampled_options(method, options)
     route = make_route(method, options)
     _check_fixed_poles(route, problem, structure)
     problem.check_structure(structure)
@@ -184,4 +168,11 @@ def design_sampled(
     )
 
 
+def _limit_internal_model_order(problem: SampledProblem) -> int:
+    """(Integrators of W_C at z = 1) - 1, at least 0: q + 1 integral factors in W_C."""
+    return max(problem.performance.integrators - 1, 0)
+
+
 register_designer(SampledProblem, design_sampled)
+register_limit_family(SampledProblem, LimitFamily(_limit_internal_model_order, {},
+                                                  "(29) on the unit circle"))

@@ -42,7 +42,9 @@ from ..structure import Structure
 from ..weights import validate_weight
 from .domain import SampledDomain
 from .frequency import check_sampling_time, nyquist_frequency, sampled_grid, validate_sampled_grid
-from .weights import SampledWeight, validate_sampled_weight, weight_kind
+from ..hinf.synthesis import ExactImage
+from .hinf import hinf_image
+from .weights import SampledWeight, delta_rational_weight, validate_sampled_weight, weight_kind
 
 __all__ = ["SampledProblem", "WPlaneProblem", "DATA_GRID_POINTS", "DATA_GRID_DECADES"]
 
@@ -71,6 +73,16 @@ class WPlaneProblem(InnerLoopProblem):
     def __post_init__(self) -> None:
         object.__setattr__(self, "performance", self.performance_weight)
         object.__setattr__(self, "robustness", self.robustness_weight)
+
+    def with_performance_weight(self, weight: object) -> "WPlaneProblem":
+        """The image with W_C replaced by ``weight`` (a validated RationalWeight).
+
+        Parameters
+        ----------
+        weight : RationalWeight
+            The new W_C in w (the H-infinity synthesis adds integral factors).
+        """
+        return WPlaneProblem(weight, self.robustness_weight)
 
 
 @dataclass(frozen=True)
@@ -189,6 +201,38 @@ class SampledProblem:
     def robustness_offset(self) -> None:
         """c of the row W_TD Q + c: None (problem (29) has c = 0)."""
         return None
+
+    def hinf_image(self, structure: Structure) -> ExactImage:
+        """The exact w-plane image the H-infinity route synthesises on.
+
+        Parameters
+        ----------
+        structure : Structure
+            Its k samples of delay become the zeros of the pseudo plant at w = 2/Ts.
+
+        Returns
+        -------
+        qconvex.hinf.synthesis.ExactImage
+            See :mod:`qconvex.sampled.hinf`.
+        """
+        return hinf_image(self, structure)
+
+    @property
+    def delta_plane(self) -> WPlaneProblem:
+        """Both weights as rational functions of delta (requires rational weights).
+
+        The convex routes' realisations are polynomials of the filter in delta; the
+        grid-free LMI realises the rows from these weights in the delta operator
+        (:mod:`qconvex.convex.lmi_discrete`).  An exact zero at z = -1 is the zero
+        delta = -2/Ts of Ts (delta + 2/Ts).
+
+        Raises
+        ------
+        InvalidWeightError
+            If a weight is data or continuous time (the problem is grid only).
+        """
+        return WPlaneProblem(*(delta_rational_weight(weight, label) for weight, label
+                               in ((self.performance, "W_C"), (self.robustness, "W_TD"))))
 
     @property
     def domain(self) -> SampledDomain:

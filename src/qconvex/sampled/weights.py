@@ -54,6 +54,7 @@ __all__ = [
     "circle_data_weight",
     "discrete_integral_weight",
     "tustin_weight",
+    "delta_rational_weight",
     "EXACT_ROOT_TOLERANCE",
 ]
 
@@ -291,6 +292,45 @@ class CircleDataWeight:
 
 
 SampledWeight = Union[DeltaWeight, CircleDataWeight]
+
+
+def delta_rational_weight(weight: SampledWeight, role: str = "weight") -> RationalWeight:
+    """A discrete rational weight as a rational function of delta (a RationalWeight in delta).
+
+    W = gain prod(delta - z_i) / prod(delta - p_j) delta^-r (z + 1)^b with
+    z + 1 = Ts (delta + 2/Ts): the zeros at z = -1 become zeros at delta = -2/Ts and
+    the gain takes Ts^b.  Its "frequency response" as a continuous weight means
+    nothing (delta is not j w on the circle); the object is a realisation source.
+
+    Parameters
+    ----------
+    weight : DeltaWeight
+        The validated weight.
+    role : str, optional
+        Name used in messages.
+
+    Raises
+    ------
+    InvalidWeightError
+        For a weight known only on a grid.
+
+    Examples
+    --------
+    >>> import control
+    >>> W = tustin_weight(control.tf([1.0], [1.0, 0.0]), 0.1)   # 0.5 (z + 1) / delta
+    >>> image = delta_rational_weight(W)
+    >>> image.zeros.tolist(), image.integrators, round(image.gain, 12)
+    ([(-20+0j)], 1, 0.05)
+    """
+    if not isinstance(weight, DeltaWeight):
+        raise InvalidWeightError(
+            f"{role} is known only on a grid ({getattr(weight, 'source', 'data')}); the grid-free "
+            "methods need discrete rational weights (dt = Ts, e.g. tustin_weight(W, Ts))")
+    ts = weight.sampling_time
+    zeros = np.concatenate([weight.zeros, np.full(weight.nyquist_zeros, -2.0 / ts, dtype=complex)])
+    gain = weight.gain * ts**weight.nyquist_zeros
+    system = control.zpk(zeros, np.concatenate([weight.poles, np.zeros(weight.integrators)]), gain)
+    return RationalWeight(zeros, weight.poles.copy(), float(gain), weight.integrators, system)
 
 
 def weight_kind(system: object, role: str, sampling_time: float) -> str:
