@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from qconvex import Structure, design
 from qconvex.errors import SolverError, TimeLimitError
 
-from checks import check_design, check_search_error, check_time, log, run
-from strategies import examples, inner_loop_cases
+from checks import check_against_limit, check_design, check_search_error, check_time, log, run
+from strategies import examples, inner_loop_cases, sampled_cases
 
 #: Time limits of the bounded-run-time property (s).
 TIME_LIMITS = st.sampled_from([0.5, 2.0, 4.0])
@@ -67,3 +67,24 @@ def test_hinf_limit_succeeds_wherever_the_hinf_design_does(case):
         assert limit.result.gamma == outcome.result.gamma
         if limit.result.upper_certified:
             assert outcome.result.gamma <= limit.result.upper * (1 + 1e-6)
+
+
+@settings(max_examples=examples(5))
+@given(case=sampled_cases(), reduce_order=st.booleans(), time_limit=TIME_LIMITS)
+def test_hinf_sampled_designs_on_random_problems(case, reduce_order, time_limit):
+    """The synthesis on the circle (w-plane image): structure in samples, verified gamma,
+    the certified bound over it, and the sampled limit over the design."""
+    outcome = run(design, case.problem, case.structure, method="hinf", reduce_order=reduce_order,
+                  time_limit=time_limit)
+    if outcome.error is not None:
+        log("hinf sampled", "hinf", case, outcome, time_limit=time_limit, reduce_order=reduce_order)
+        check_time(outcome, time_limit)
+        check_search_error(outcome, time_limit, (TimeLimitError, SolverError))
+        return
+    note = check_design(case, outcome, time_limit, honours_order=reduce_order)
+    result = outcome.result
+    if result.details.relaxed_upper is not None:
+        assert result.details.full_order_gamma <= result.details.relaxed_upper * (1 + 1e-6)
+    limit = check_against_limit(case, result)
+    log("hinf sampled", "hinf", case, outcome, time_limit=time_limit, reduce_order=reduce_order,
+        note=note, limit=limit)

@@ -51,7 +51,9 @@ def test_socp_sampled_designs_on_random_problems(case, time_limit):
         check_search_error(outcome, time_limit, (TimeLimitError,))
         return
     note = check_design(case, outcome, time_limit)
-    log("socp sampled", "socp", case, outcome, time_limit=time_limit, note=note)
+    # the sampled limit (the H-infinity synthesis on the circle) bounds the design
+    limit = check_against_limit(case, outcome.result)
+    log("socp sampled", "socp", case, outcome, time_limit=time_limit, note=note, limit=limit)
 
 
 @settings(max_examples=examples(4))
@@ -59,11 +61,6 @@ def test_socp_sampled_designs_on_random_problems(case, time_limit):
        method=st.sampled_from(["socp", "lmi", "hinf"]))
 def test_every_method_rejects_an_infeasible_robustness_bound(case, method):
     """|W_TD(0)| >= 1 (|W_TD(z = 1)| >= 1): no filter of any structure meets ||W_TD Q|| < 1."""
-    if getattr(case.problem, "sampling_time", None) is not None and method != "socp":
-        # lmi and hinf design continuous filters only: refused before any search
-        with pytest.raises(ValueError, match="designs continuous-time filters only"):
-            design(case.problem, case.structure, method=method, time_limit=2.0)
-        return
     outcome = run(design, case.problem, case.structure, method=method, time_limit=2.0)
     log("infeasible", method, case, outcome)
     assert outcome.error is not None, "a design was returned for an infeasible problem"
