@@ -1,6 +1,7 @@
 """Sampled-data DOBs (issue 5, item 6): discrete Q(z) for the HDD benchmark, verified in z.
 
-Run:  python benchmarks/sampled_table.py          (about five minutes on 2 cores)
+Run:  python benchmarks/sampled_table.py          (about fifteen minutes on 2 cores)
+      python benchmarks/sampled_table.py D        (section D alone, about ten minutes)
 
 Prints
   A. HDD NSS/MSS benchmark v1 and v2 (Ts = 37.9 us, Td = 10 us), q = 0, 1, 2, order
@@ -14,7 +15,14 @@ Prints
      |Delta_d Q|, for every discrete filter of A1;
   B. the Ts -> 0 limit: sampled designs with the continuous design's poles approach it;
   C. the evaluator: accuracy against a dense unit-circle grid and SLICOT AB13DD
-     (dico='D'), and speed as a ratio to the continuous evaluator in this process.
+     (dico='D'), and speed as a ratio to the continuous evaluator in this process;
+  D. the reference next to the convex route on the circle: the sampled limit
+     (hinf_limit on the SampledProblem: the H-infinity synthesis on the w-plane image,
+     verified gamma and certified bound on the whole circle), and the sampled socp
+     (default search), lmi (delta-operator bounded-real lemma at the socp's poles) and
+     hinf (full order and reduced to n) as fractions of that bound, next to the
+     continuous limit and the continuous socp as a fraction of it, with the time of
+     each: the HDD cases at Ts = 37.9 us, the joint at Ts = 0.1, 0.2, 0.5 ms.
 
 Every gamma printed as "verified" comes from the sampled evaluator
 (qconvex.evaluate on a SampledProblem) or, for the continuous reference, from
@@ -31,7 +39,7 @@ import control
 import numpy as np
 import slycot
 
-from qconvex import Structure, design, evaluate
+from qconvex import Structure, design, evaluate, hinf_limit
 from qconvex.cases import load_case
 from qconvex.export import discretize
 from qconvex.sampled import (
@@ -292,11 +300,104 @@ def section_c(designs):
     table(["case", "q", "sampled [ms]", "continuous [ms]", "ratio"], speed)
 
 
+def joint_problem(case, q, ts):
+    """The joint's (29) on the circle: Tustin images of W_C and of W_TD / (1 + s Ts/10)^2.
+
+    The joint's W_TD = W_E (1 + s/2000)^2 is improper (Tustin would put poles at
+    z = -1).  Rolled off at p = 10/Ts, five times 2/Ts, its Tustin image keeps the
+    continuous magnitude at the warped frequency, |W_TD,d(e^(j w Ts))| =
+    |W_TD(j nu)| with nu = (2/Ts) tan(w Ts / 2) >= w, up to about 0.87 of Nyquist
+    (nu = p), and saturates at (p / 2000)^2 |W_E(inf)| there.  (With p = 20/Ts at
+    Ts = 0.1 ms, |W_TD,d(-1)| = 4e4, the Riccati test of the synthesis rejected every
+    gamma down to 1e-27; p = 10/Ts gives 1e4.)
+    """
+    s = control.tf("s")
+    roll = 10.0 / ts
+    robustness = case.robustness_weight / (s / roll + 1) ** 2
+    return SampledProblem(tustin_weight(case.performance_weight(q), ts), tustin_weight(robustness, ts), ts)
+
+
+def _timed(function, *args, **kwargs):
+    start = time.perf_counter()
+    try:
+        result = function(*args, **kwargs)
+    except Exception as error:  # noqa: BLE001 - a failed route is a table entry
+        return f"{type(error).__name__}", time.perf_counter() - start
+    return result, time.perf_counter() - start
+
+
+def _fraction(result, bound):
+    if isinstance(result, str) or bound is None:
+        return result if isinstance(result, str) else "-"
+    return fmt(result.gamma / bound, 4)
+
+
+def section_d():
+    print("## D. The reference next to the convex route on the circle: fractions of the sampled limit\n")
+    print("Sampled limit: hinf_limit(SampledProblem, k) (H-infinity synthesis on the exact w-plane "
+          "image, P~ = ((2/Ts - w)/(2/Ts + w))^k; verified gamma, and the certified upper bound on "
+          "every stable Q(z) of relative degree >= k on the whole circle).  socp: the sampled "
+          "default search (H-infinity start, early stop at the bound); lmi: the delta-operator "
+          "bounded-real LMI at the socp's poles (grid-free numerator; its time excludes the "
+          "pole search); hinf: the full-order filter (order in brackets) and the filter reduced "
+          "to n (reduce_order=True).  Fractions are gamma / (sampled upper bound); the continuous "
+          "columns are the case's continuous problem: its limit (gamma) and its socp design as a "
+          "fraction of the continuous upper bound.  Times in seconds.\n")
+    rows = []
+    runs = [(name, None, q) for name in CASES for q in (0, 1, 2)]
+    runs += [("two_inertia_joint", ts, 1) for ts in (1e-4, 2e-4, 5e-4)]
+    continuous_cache = {}
+    for name, ts, q in runs:
+        case = load_case(name)
+        structure = case.structures(q)[ORDER_OFFSET]
+        k = structure.relative_degree
+        if ts is None:
+            ts = case.sampling_time
+            problem = tustin_problem(case, q)
+        else:
+            problem = joint_problem(case, q, ts)
+        key = (name, q)
+        if key not in continuous_cache:
+            continuous = case.inner_loop_problem(q)
+            c_limit, t_c_limit = _timed(hinf_limit, continuous, k, q)
+            c_socp, t_c_socp = _timed(design, continuous, structure, method="socp")
+            continuous_cache[key] = (c_limit, t_c_limit, c_socp, t_c_socp)
+        c_limit, t_c_limit, c_socp, t_c_socp = continuous_cache[key]
+        c_upper = None if isinstance(c_limit, str) else c_limit.upper
+        limit, t_limit = _timed(hinf_limit, problem, k, q)
+        upper = None if isinstance(limit, str) else limit.upper
+        socp, t_socp = _timed(design, problem, structure, method="socp")
+        if isinstance(socp, str):
+            lmi, t_lmi = "no poles", 0.0
+        else:
+            lmi, t_lmi = _timed(design, problem, structure, method="lmi",
+                                poles=socp.delta_filter.poles())
+        full, t_full = _timed(design, problem, structure, method="hinf")
+        reduced, t_reduced = _timed(design, problem, structure, method="hinf", reduce_order=True)
+        full_text = _fraction(full, upper) + ("" if isinstance(full, str) else f" [{full.delta_filter.order}]")
+        rows.append([
+            name, fmt(ts * 1e6, 4), str(structure).replace("Omega", ""),
+            fmt(None if isinstance(c_limit, str) else c_limit.gamma, 5), _fraction(c_socp, c_upper),
+            fmt(t_c_socp, 2),
+            limit if isinstance(limit, str) else fmt(limit.gamma, 5),
+            "-" if upper is None else fmt(upper, 5), fmt(t_limit, 2),
+            _fraction(socp, upper), fmt(t_socp, 2), _fraction(lmi, upper), fmt(t_lmi, 2),
+            full_text, fmt(t_full, 2), _fraction(reduced, upper), fmt(t_reduced, 2),
+        ])
+    table(["case", "Ts [us]", "(n, k, q)", "cont limit", "cont socp", "t", "limit", "upper", "t",
+           "socp", "t", "lmi", "t", "hinf full", "t", "hinf n", "t"], rows)
+
+
 def main() -> int:
     start = time.perf_counter()
+    if sys.argv[1:] == ["D"]:
+        section_d()
+        print(f"total time {time.perf_counter() - start:.1f} s")
+        return 0
     designs = section_a()
     section_b()
     section_c(designs)
+    section_d()
     print(f"total time {time.perf_counter() - start:.1f} s")
     return 0
 

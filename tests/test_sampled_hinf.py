@@ -28,7 +28,7 @@ from qconvex.sampled import (
 )
 from qconvex.sampled.delta import Z_STRUCTURE_TOLERANCE
 from qconvex.sampled.frequency import delta_variable
-from qconvex.sampled.hinf import STRUCTURAL_ZERO_TOLERANCE, w_to_delta_descriptor
+from qconvex.sampled.hinf import STRUCTURAL_ZERO_TOLERANCE, SYNTHESIS_ROLL_OFF, w_to_delta_descriptor
 
 W_TD = makeweight(0.01, 300.0, 4.0)
 
@@ -237,5 +237,6 @@ def test_sampled_hinf_options_and_errors():
     with pytest.raises((InfeasibleError, SolverError), match="zeros at z = 1|verification"):
         design(problem, Structure(3, 2, 1), method="hinf", internal_model="regularised")
     details = design(problem, Structure(3, 2, 1), method="hinf").details
-    assert "((c - s)/(c + s))^2" in details.pseudo_plant and details.pseudo_plant_relative_degree == 0
+    assert "((c - s)/(c + s))^2" in details.pseudo_plant
+    assert details.pseudo_plant_relative_degree == SYNTHESIS_ROLL_OFF
     assert details.central_controller

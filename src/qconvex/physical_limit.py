@@ -33,7 +33,10 @@ the closed-loop problem (20) (:mod:`qconvex.closed_loop`) asks the H-infinity ro
 for ``formulation="direct"``, the full-order synthesis of (20) itself, a
 model-matching problem like (29); its ``upper`` bounds the gamma of (20) of every
 stable Q of relative degree >= k for the whole loop, so every route of that family,
-through (29) or not, is measured against it.
+through (29) or not, is measured against it.  The sampled problem
+(:mod:`qconvex.sampled`) synthesises on its exact w-plane image with the pseudo
+plant ((2/Ts - w)/(2/Ts + w))^k (:mod:`qconvex.sampled.hinf`); its ``upper`` bounds
+every stable Q(z) of relative degree >= k in samples on the whole unit circle.
 
 References
 ----------
@@ -185,10 +188,12 @@ def hinf_limit(
 
     Parameters
     ----------
-    problem : InnerLoopProblem or ClosedLoopProblem
+    problem : InnerLoopProblem, ClosedLoopProblem or qconvex.sampled.SampledProblem
         Rational weights W_C (q + 1 integrators, or none) and W_TD; or a closed-loop
         problem (Pn, C, W_T, W_SD), whose limit is that of (20) itself (default q:
-        (integrators of W_SD) - 1, at least 0).
+        (integrators of W_SD) - 1, at least 0); or a sampled problem with discrete
+        rational weights, whose limit holds on the unit circle (k in samples;
+        default q: (integrators of W_C at z = 1) - 1, at least 0).
     relative_degree : int
         k >= 1.
     internal_model_order : int, optional

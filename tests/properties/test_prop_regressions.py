@@ -342,3 +342,30 @@ def test_hinf_designs_when_the_zero_of_1_minus_q_nearest_zero_is_not_at_minus_la
     assert limit.gamma <= limit.upper
     classical = design(problem, Structure(3, 3, 0), method="binomial")
     assert classical.gamma <= limit.upper
+
+
+def test_sampled_socp_bound_is_never_below_its_verified_design():
+    """socp sampled (with the sampled H-infinity start), Omega(3, 2, 0), time_limit = 0.5:
+    |W_TD| rises from 0.01 to 1.1e8 (at z = -1); with the all-pass pseudo plant alone the
+    synthesis' Riccati verdicts were noise, its "certified" bound 1.5e-6 stopped the pole
+    search and was reported as design.bracket.upper below the verified gamma 7e-4."""
+    from qconvex import hinf_limit
+    from qconvex.sampled import SampledProblem, tustin_weight
+
+    ts = 0.0007380038265374092
+    first_order = lambda z, p: (s / z + 1) / (s / p + 1)  # noqa: E731
+    w = 1.2416523075924109
+    performance = (integral_weight(0, 61.80164001384158) * first_order(12.161860006463678, 1.0185913880541169)
+                   * first_order(0.6194410750767811, 0.7498942093324558))
+    robustness = (0.01 * (s**2 / w**2 + 2 * 0.05 * s / w + 1) * (s / 0.760326276940182 + 1)
+                  / (s / 851.3757085324668 + 1) / (s / 176.246805758933 + 1) / (s / 85137.57085324668 + 1))
+    problem = SampledProblem(tustin_weight(performance, ts), tustin_weight(robustness, ts), ts)
+    structure = Structure(3, 2, 0)
+    families = design(problem, structure, method="socp", hinf_start=False)
+    result = design(problem, structure, method="socp")
+    assert result.bracket.upper is None or result.gamma <= result.bracket.upper * (1 + 1e-6)
+    assert result.gamma >= families.gamma * (1 - 1e-3)
+    # the synthesis with the roll-off factor reaches the SOCP's figure (0.0612 against 0.0616)
+    limit = hinf_limit(problem, 2, 0)
+    assert limit.gamma >= 0.9 * families.gamma
+    assert not limit.upper_certified or limit.upper >= families.gamma * (1 - 1e-6)

@@ -149,16 +149,20 @@ def default_pseudo_plant(relative_degree: int, pole: float) -> PseudoPlant:
     return PseudoPlant(np.zeros(0, dtype=complex), poles, float(p ** relative_degree), system, p)
 
 
-def all_pass_pseudo_plant(count: int, zero: float) -> PseudoPlant:
-    """P~(s) = ((c - s) / (c + s))^count: stable, all-pass, with count zeros at s = c > 0.
+def all_pass_pseudo_plant(count: int, zero: float, roll_off: int = 0,
+                          roll_off_pole: float | None = None) -> PseudoPlant:
+    """P~(s) = ((c - s) / (c + s))^count / (s/p + 1)^r: stable, count zeros at s = c > 0.
 
-    With this pseudo plant Q = P~ Y, Y stable and proper, ranges over exactly the
+    With r = 0 (all-pass) Q = P~ Y, Y stable and proper, ranges over exactly the
     stable proper Q that vanish ``count`` times at s = c: such a Q gives
     Y = Q (c + s)^count / (c - s)^count, stable (the zeros cancel the factor
     (c - s)^-count) and proper (P~ is biproper); conversely P~ Y has the zeros.  Its
     relative degree is 0, so the structure's relative degree is carried by the zeros,
     not by the roll-off (the bilinear image of a sampled problem: the k samples of
     delay of Q(z) are k zeros of Q(w) at w = 2 / Ts, :mod:`qconvex.sampled.hinf`).
+    With r > 0 the Q reached are those that also vanish r times at s = infinity
+    (Y = Q / P~ must stay proper): the roll-off part keeps W_TD P~ small far above
+    the band, as the default pseudo plant 1/(s/p + 1)^kp of continuous time does.
 
     Parameters
     ----------
@@ -166,6 +170,10 @@ def all_pass_pseudo_plant(count: int, zero: float) -> PseudoPlant:
         Number of zeros, >= 1.
     zero : float
         c > 0 (rad/s).
+    roll_off : int, optional
+        r >= 0, the relative degree of the minimum-phase factor.
+    roll_off_pole : float, optional
+        p > 0 (rad/s); required when r > 0.
 
     Returns
     -------
@@ -187,19 +195,32 @@ def all_pass_pseudo_plant(count: int, zero: float) -> PseudoPlant:
     >>> plant = all_pass_pseudo_plant(2, 100.0)
     >>> plant.relative_degree, plant.zeros.real.tolist(), plant.dc_gain
     (0, [100.0, 100.0], 1.0)
+    >>> all_pass_pseudo_plant(1, 100.0, roll_off=1, roll_off_pole=10.0).relative_degree
+    1
     """
     if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
         raise ValueError(f"the all-pass pseudo plant needs count >= 1 zeros, got {count!r}")
     if not (np.isfinite(zero) and zero > 0):
         raise ValueError(f"the all-pass zero must be finite and > 0 rad/s, got {zero!r}")
-    c = float(zero)
-    factor = control.tf([-1.0, c], [1.0, c])
+    if isinstance(roll_off, bool) or not isinstance(roll_off, (int, np.integer)) or roll_off < 0:
+        raise ValueError(f"roll_off must be an integer >= 0, got {roll_off!r}")
+    c, r = float(zero), int(roll_off)
+    p = 1.0
+    if r:
+        if roll_off_pole is None or not (np.isfinite(roll_off_pole) and roll_off_pole > 0):
+            raise ValueError(f"roll_off_pole must be finite and > 0 rad/s, got {roll_off_pole!r}")
+        p = float(roll_off_pole)
     system = control.tf([1.0], [1.0])
     for _ in range(int(count)):
-        system = system * factor
+        system = system * control.tf([-1.0, c], [1.0, c])
+    for _ in range(r):
+        system = system * control.tf([1.0], [1.0 / p, 1.0])
     label = f"P~ = ((c - s)/(c + s))^{int(count)}, c = {c:.6g} rad/s"
-    return PseudoPlant(np.full(int(count), c, dtype=complex), np.full(int(count), -c, dtype=complex),
-                       float((-1.0) ** int(count)), system, None, label)
+    if r:
+        label += f", times 1/(s/{p:.4g} + 1)" + (f"^{r}" if r > 1 else "")
+    poles = np.concatenate([np.full(int(count), -c, dtype=complex), np.full(r, -p, dtype=complex)])
+    return PseudoPlant(np.full(int(count), c, dtype=complex), poles,
+                       float((-1.0) ** int(count)) * p**r, system, None, label)
 
 
 def validate_pseudo_plant(system: object) -> PseudoPlant:

@@ -284,8 +284,12 @@ class ExactImage:
         The problem the candidates are verified on (:func:`qconvex.evaluate`
         dispatches on its type) and the reduction works on.
     pseudo_plant : PseudoPlant
-        Stable; Q = P~ Y, Y stable, ranges over exactly the filters of the
-        structure's relative degree in the original problem.
+        Stable, with zeros that carry the structure's relative degree in the
+        original problem: the synthesis' pseudo plant.
+    relaxed_pseudo_plant : PseudoPlant
+        Stable; Q = P~ Y, Y stable, ranges over exactly the filters of relative
+        degree >= k in the original problem: the certified bound's pseudo plant
+        (it may be ``pseudo_plant`` itself, or lack its roll-off).
     to_original : callable
         DescriptorFilter (Q in the image's scaled variable) -> DescriptorFilter (Q in
         the original's scaled variable, same frequency scale), strictly proper with
@@ -301,6 +305,7 @@ class ExactImage:
     problem: StackedProblem
     original: object
     pseudo_plant: PseudoPlant
+    relaxed_pseudo_plant: PseudoPlant
     to_original: Callable[[DescriptorFilter], DescriptorFilter]
     reduce: Callable[..., object]
     raise_order: Callable[..., object]
@@ -400,6 +405,7 @@ def setup_synthesis(
     internal_model: str = "integrators",
     gamma_bracket: tuple[float, float] | None = None,
     structural_pseudo_plant: PseudoPlant | None = None,
+    relaxed_pseudo_plant: PseudoPlant | None = None,
 ) -> SynthesisSetup:
     """Resolve the defaults and build the generalised plant of (6).
 
@@ -431,6 +437,9 @@ def setup_synthesis(
         structure's relative degree, used as it is with the central controller and
         for the relaxed bound (an :class:`ExactImage`'s).  Excludes ``pseudo_plant``
         and ``pseudo_plant_pole``.
+    relaxed_pseudo_plant : PseudoPlant, optional
+        With ``structural_pseudo_plant``: the relaxed bound's pseudo plant (default:
+        the structural one).
 
     Notes
     -----
@@ -507,8 +516,12 @@ def setup_synthesis(
         initial = math.sqrt(low * high)
     else:
         initial = _initial_gamma(problem, w0)
+    relaxed_model = None
+    if structural_pseudo_plant is not None:
+        relaxed_model = relaxed_pseudo_plant if relaxed_pseudo_plant is not None \
+            else structural_pseudo_plant
     return SynthesisSetup(plant, central, k, q, internal_model, initial, max(added, 0), mu,
-                          structural_pseudo_plant)
+                          relaxed_model)
 
 
 def _with_integral_factors(problem: StackedProblem, count: int, zero: float) -> StackedProblem:

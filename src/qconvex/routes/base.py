@@ -79,8 +79,8 @@ class Route(abc.ABC):
     designs_sampled : bool
         Whether the route designs sampled filters Q(z) in the delta operator for a
         :class:`qconvex.sampled.SampledProblem` (everything it evaluates goes through
-        the problem); the continuous-time syntheses (a continuous KYP lemma,
-        continuous Riccati equations) do not.
+        the problem; the LMI takes the problem's rows in delta, the H-infinity
+        synthesis its exact w-plane image).
     solves_closed_loop : bool
         Whether the route solves the closed-loop problem (20) directly, on its rows
         :class:`qconvex.closed_loop.rows.ClosedLoopRows` (a constant part W_T T0 in

@@ -276,6 +276,7 @@ class HinfRoute(Route):
                 control_effort=self.control_effort, frequency_scale=self.frequency_scale,
                 internal_model=self.internal_model, gamma_bracket=self.gamma_bracket,
                 structural_pseudo_plant=image.pseudo_plant,
+                relaxed_pseudo_plant=image.relaxed_pseudo_plant,
             )
             return synthesize(image.problem, setup, self.settings(), deadline, self.certify_upper,
                               image=image)

@@ -74,6 +74,14 @@ __all__ = ["PoleChoice", "choose_poles", "SCAN_TOLERANCE", "REDUCED_SCALE_RANGE"
 SCAN_TOLERANCE = 1e-2
 
 
+#: A verified gamma this much above the certified H-infinity bound contradicts it (the
+#: bisection of the Riccati boundary stops at a relative width of 1e-7): the bound is
+#: then numerical noise and is dropped, neither stopping the search nor reported.
+#: Measured on a random sampled problem with |W_TD| rising from 0.01 to 1e8: a bound
+#: of 1.5e-6 against verified designs of 7e-4.
+LIMIT_CONTRADICTION = 1e-6
+
+
 #: Scan range of the common scale of the reduced H-infinity poles (n < r): dropping
 #: the fastest poles needs the rest slower (measured best factors 0.24-1.0 on the
 #: built-in cases).
@@ -254,6 +262,8 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
         if candidate is not None:
             solves += candidate.n_solves
             starts.append(_Start(candidate, "hinf start"))
+            limit_upper, dropped = _checked_limit(limit_upper, [candidate.verified_gamma])
+            hinf_note += dropped
             if limit_upper is not None \
                     and candidate.verified_gamma >= (1.0 - options.tolerance) * limit_upper:
                 hinf_note += (f"; within tolerance={options.tolerance:g} of the certified bound "
@@ -302,6 +312,8 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
     winner, path, n_updates = starts[0], (starts[0].result.verified_gamma,), 0
     result = winner.result
     status, message = result.status, result.message
+    limit_upper, dropped = _checked_limit(limit_upper, [s.result.verified_gamma for s in starts])
+    hinf_note += dropped
     method = options.pole_search if updates != 0 else ""
     reached: list[tuple[str, float]] = []
     if updates != 0 and limit_upper is not None \
@@ -335,6 +347,8 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
             continue
         solves += record.n_solves
         reached.append((start.label, found.verified_gamma))
+        limit_upper, dropped = _checked_limit(limit_upper, [found.verified_gamma])
+        hinf_note += dropped
         if reached[-1][1] > result.verified_gamma or start is winner:
             winner, result, path, n_updates = start, found, found_path, found_updates
             if record.status is Status.TIME_LIMIT:
@@ -370,6 +384,18 @@ def _refine(starts: list[_Start], options: ConvexRouteOptions, problem: StackedP
                       hinf_start_gamma=hinf_gamma, hinf_note=hinf_note, limit_upper=limit_upper,
                       pole_search=method, start_sources=tuple(label for label, _ in reached),
                       start_gammas=tuple(gamma for _, gamma in reached))
+
+
+def _checked_limit(limit_upper: float | None, gammas: list[float]) -> tuple[float | None, str]:
+    """The certified H-infinity bound, or None when a verified gamma contradicts it.
+
+    Returns (the bound or None, a note for ``hinf_note`` when it is dropped).
+    """
+    top = max(gammas, default=0.0)
+    if limit_upper is None or top <= limit_upper * (1.0 + LIMIT_CONTRADICTION):
+        return limit_upper, ""
+    return None, (f"; the certified H-infinity bound {limit_upper:.6g} is contradicted by a "
+                  f"verified gamma {top:.6g} (its Riccati verdicts are numerical noise): dropped")
 
 
 def _describe(start: HinfPoles) -> str:

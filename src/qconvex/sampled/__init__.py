@@ -23,6 +23,9 @@ Modules, one idea each:
   discrete multiplicative-uncertainty checks of the plant family;
 * :mod:`.domain`: :class:`SampledDomain`, the evaluation variable delta(e^(j w Ts)) read
   by the gridded convex machinery (:mod:`qconvex.domains`);
+* :mod:`.hinf`: the H-infinity synthesis of (29) on the exact w-plane image (k
+  samples of delay as k zeros of the pseudo plant at w = 2/Ts), its reduction, and
+  the sampled limit of ``qconvex.hinf_limit``;
 * :mod:`.design`: :func:`design_sampled`, reached through ``qconvex.design``;
 * :mod:`.results`: :class:`SampledDesign` and its JSON form.
 
@@ -30,9 +33,11 @@ Usage
 -----
 The one entry point is the problem: build a :class:`SampledProblem` (weights with
 ``dt = Ts``, or continuous/data weights for a grid-only problem) and call
-``qconvex.design(problem, structure, method="socp")`` (or ``"binomial"``, ...); the
-result is a :class:`SampledDesign` with ``q_filter.dt == Ts`` and ``is_discrete``.
-``qconvex.evaluate(problem, q)`` evaluates any Q(z) on it.
+``qconvex.design(problem, structure, method="socp")`` (or ``"lmi"``, ``"hinf"``,
+``"binomial"``, ...); the result is a :class:`SampledDesign` with
+``q_filter.dt == Ts`` and ``is_discrete``.  ``qconvex.evaluate(problem, q)`` evaluates
+any Q(z) on it, and ``qconvex.hinf_limit(problem, k)`` is the sampled limit: the
+full-order H-infinity optimum with a certified bound on the whole circle.
 
 References
 ----------

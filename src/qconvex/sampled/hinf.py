@@ -34,7 +34,13 @@ the bilinear image w = (2 / Ts)(z - 1)/(z + 1).  The w-plane is used because
   relaxed problem of the certified bound (no control-effort row, regularised W_C)
   ranges over exactly the Q(z) of relative degree >= k, so
   ``hinf_limit(sampled_problem, k).upper`` bounds every sampled filter of every
-  Omega(n, k, q) on the whole circle;
+  Omega(n, k, q) on the whole circle.  The synthesis itself uses
+  P~(w) = ((2/Ts - w)/(2/Ts + w))^k / (w/p + 1) (p the image's frequency scale,
+  :data:`SYNTHESIS_ROLL_OFF`), whose Q also vanish at z = -1 (Nyquist): a Tustin
+  image of a rising W_TD is largest there, and without the factor W_TD P~ reaches
+  it undamped (measured: Riccati verdicts that were noise for |W_TD(-1)| = 1e8, as
+  in continuous time for a biproper pseudo plant); the bound keeps the exact all-pass
+  P~;
 * the delta operator keeps its advantage: the SB10DD route would work on
   z-coefficients, whose poles crowd near z = 1 for fast sampling.
 
@@ -104,12 +110,22 @@ from ..structure import Structure
 from .delta import DeltaFilter
 
 __all__ = ["hinf_image", "w_to_delta_descriptor", "reduce_sampled_filter", "raise_sampled_order",
-           "delta_denominator_from_w_poles", "STRUCTURAL_ZERO_TOLERANCE"]
+           "delta_denominator_from_w_poles", "STRUCTURAL_ZERO_TOLERANCE", "SYNTHESIS_ROLL_OFF"]
 
 #: |Q~(2/Ts)| (the feedthrough of Q in delta) above which a synthesised filter lacks
 #: the structural zeros of P~ (measured: 1e-16..1e-13 on the HDD and joint cases;
 #: Q is of order one in the band).
 STRUCTURAL_ZERO_TOLERANCE = 1e-8
+#: Relative degree in w of the roll-off factor 1/(w/p + 1) of the synthesis' pseudo
+#: plant (p: the image's frequency scale), as in the continuous default 1/(s/p + 1)^kp.
+#: It keeps W_TD P~ small at w = infinity (z = -1), where a Tustin image of a rising
+#: W_TD is largest.  Measured on the synthesis (verified gamma of the full-order Q):
+#: a random problem with |W_TD| rising from 0.01 to 1.1e8 gave 1.5e-9 (k = 1) and
+#: 2.5e-6 (k = 2) with the all-pass P~ alone, whose Riccati verdicts were noise, and
+#: 0.0735 and 0.0612 with the factor (the sampled socp: 0.0616 at k = 2); on the HDD
+#: (q = 1), the joint at 0.2 ms and a small Tustin problem the factor changed the
+#: verified gamma by -2e-4 .. +3e-4.
+SYNTHESIS_ROLL_OFF = 1
 #: Pole sets of the sampled reduction (scaled in the w-plane, mapped to delta); the
 #: "+ z^k" sets are of order n - k, with k poles at z = 0 added unscaled.
 POLE_SETS = ("balanced truncation", "butterworth", "balanced truncation + z^k", "butterworth + z^k")
@@ -184,9 +200,13 @@ def hinf_image(problem: object, structure: Structure) -> ExactImage:
     ts = problem.sampling_time
     corner = 2.0 / ts
     k = structure.relative_degree
+    image = problem.w_plane
+    corners = image.characteristic_frequencies()
+    scale = float(np.exp(np.mean(np.log(corners)))) if corners.size else corner
     return ExactImage(
-        problem=problem.w_plane, original=problem,
-        pseudo_plant=all_pass_pseudo_plant(k, corner),
+        problem=image, original=problem,
+        pseudo_plant=all_pass_pseudo_plant(k, corner, roll_off=SYNTHESIS_ROLL_OFF, roll_off_pole=scale),
+        relaxed_pseudo_plant=all_pass_pseudo_plant(k, corner),
         to_original=lambda descriptor: w_to_delta_descriptor(descriptor, ts),
         reduce=reduce_sampled_filter, raise_order=raise_sampled_order,
         description=f"w-plane image, P~(w) = ((2/Ts - w)/(2/Ts + w))^{k}, 2/Ts = {corner:.6g} rad/s",
