@@ -52,12 +52,17 @@ __all__ = [
     "validate_pseudo_plant",
     "pseudo_plant_relative_degree",
     "inverse_magnitude",
+    "all_pass_pseudo_plant",
 ]
 
 
 @dataclass(frozen=True)
 class PseudoPlant:
-    """A stable, minimum-phase pseudo plant P~ = gain prod(s - z) / prod(s - p).
+    """A stable pseudo plant P~ = gain prod(s - z) / prod(s - p).
+
+    Minimum phase when it comes from :func:`default_pseudo_plant` or
+    :func:`validate_pseudo_plant`; :func:`all_pass_pseudo_plant` builds one whose
+    zeros in the right half plane are structural (Q = P~ Y has them exactly).
 
     Attributes
     ----------
@@ -69,6 +74,9 @@ class PseudoPlant:
         P~ as a python-control object.
     pole : float or None
         The repeated pole p of the default P~ = 1/(s/p + 1)^k (None for a user P~).
+    label : str
+        The description of a pseudo plant built for a purpose ("" otherwise: see
+        :meth:`describe`).
     """
 
     zeros: NDArray[np.complex128]
@@ -76,6 +84,7 @@ class PseudoPlant:
     gain: float
     system: control.TransferFunction = field(repr=False)
     pole: float | None = None
+    label: str = ""
 
     @property
     def relative_degree(self) -> int:
@@ -96,6 +105,8 @@ class PseudoPlant:
 
     def describe(self) -> str:
         """A one-line description for the design summary."""
+        if self.label:
+            return self.label
         if self.pole is not None:
             if self.relative_degree == 0:
                 return "P~ = 1"
@@ -136,6 +147,80 @@ def default_pseudo_plant(relative_degree: int, pole: float) -> PseudoPlant:
     for _ in range(int(relative_degree)):
         system = system * factor
     return PseudoPlant(np.zeros(0, dtype=complex), poles, float(p ** relative_degree), system, p)
+
+
+def all_pass_pseudo_plant(count: int, zero: float, roll_off: int = 0,
+                          roll_off_pole: float | None = None) -> PseudoPlant:
+    """P~(s) = ((c - s) / (c + s))^count / (s/p + 1)^r: stable, count zeros at s = c > 0.
+
+    With r = 0 (all-pass) Q = P~ Y, Y stable and proper, ranges over exactly the
+    stable proper Q that vanish ``count`` times at s = c: such a Q gives
+    Y = Q (c + s)^count / (c - s)^count, stable (the zeros cancel the factor
+    (c - s)^-count) and proper (P~ is biproper); conversely P~ Y has the zeros.  Its
+    relative degree is 0, so the structure's relative degree is carried by the zeros,
+    not by the roll-off (the bilinear image of a sampled problem: the k samples of
+    delay of Q(z) are k zeros of Q(w) at w = 2 / Ts, :mod:`qconvex.sampled.hinf`).
+    With r > 0 the Q reached are those that also vanish r times at s = infinity
+    (Y = Q / P~ must stay proper): the roll-off part keeps W_TD P~ small far above
+    the band, as the default pseudo plant 1/(s/p + 1)^kp of continuous time does.
+
+    Parameters
+    ----------
+    count : int
+        Number of zeros, >= 1.
+    zero : float
+        c > 0 (rad/s).
+    roll_off : int, optional
+        r >= 0, the relative degree of the minimum-phase factor.
+    roll_off_pole : float, optional
+        p > 0 (rad/s); required when r > 0.
+
+    Returns
+    -------
+    PseudoPlant
+
+    Raises
+    ------
+    ValueError
+        If count < 1 or c is not finite and positive.
+
+    References
+    ----------
+    .. [1] K. Zhou, J. C. Doyle and K. Glover, *Robust and Optimal Control*, Prentice
+       Hall, 1996, the Youla parametrisation of the stabilising controllers of a
+       stable plant.
+
+    Examples
+    --------
+    >>> plant = all_pass_pseudo_plant(2, 100.0)
+    >>> plant.relative_degree, plant.zeros.real.tolist(), plant.dc_gain
+    (0, [100.0, 100.0], 1.0)
+    >>> all_pass_pseudo_plant(1, 100.0, roll_off=1, roll_off_pole=10.0).relative_degree
+    1
+    """
+    if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 1:
+        raise ValueError(f"the all-pass pseudo plant needs count >= 1 zeros, got {count!r}")
+    if not (np.isfinite(zero) and zero > 0):
+        raise ValueError(f"the all-pass zero must be finite and > 0 rad/s, got {zero!r}")
+    if isinstance(roll_off, bool) or not isinstance(roll_off, (int, np.integer)) or roll_off < 0:
+        raise ValueError(f"roll_off must be an integer >= 0, got {roll_off!r}")
+    c, r = float(zero), int(roll_off)
+    p = 1.0
+    if r:
+        if roll_off_pole is None or not (np.isfinite(roll_off_pole) and roll_off_pole > 0):
+            raise ValueError(f"roll_off_pole must be finite and > 0 rad/s, got {roll_off_pole!r}")
+        p = float(roll_off_pole)
+    system = control.tf([1.0], [1.0])
+    for _ in range(int(count)):
+        system = system * control.tf([-1.0, c], [1.0, c])
+    for _ in range(r):
+        system = system * control.tf([1.0], [1.0 / p, 1.0])
+    label = f"P~ = ((c - s)/(c + s))^{int(count)}, c = {c:.6g} rad/s"
+    if r:
+        label += f", times 1/(s/{p:.4g} + 1)" + (f"^{r}" if r > 1 else "")
+    poles = np.concatenate([np.full(int(count), -c, dtype=complex), np.full(r, -p, dtype=complex)])
+    return PseudoPlant(np.full(int(count), c, dtype=complex), poles,
+                       float((-1.0) ** int(count)) * p**r, system, None, label)
 
 
 def validate_pseudo_plant(system: object) -> PseudoPlant:
