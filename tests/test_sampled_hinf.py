@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 import scipy.optimize
 
-from qconvex import InnerLoopProblem, Structure, design, family_denominator, hinf_limit, integral_weight, makeweight
-from qconvex.errors import InfeasibleError, InvalidWeightError, SolverError
+from qconvex import (InnerLoopProblem, Structure, design, design_orders, family_denominator, hinf_limit,
+                     integral_weight, makeweight)
+from qconvex.errors import InfeasibleError, InvalidOptionError, InvalidWeightError, SolverError
 from qconvex.hinf.internal_model import CandidateError
 from qconvex.hinf.riccati import DescriptorFilter
 from qconvex.sampled import (
@@ -27,6 +28,7 @@ from qconvex.sampled import (
     tustin_weight,
 )
 from qconvex.sampled.delta import Z_STRUCTURE_TOLERANCE
+from qconvex.sampled.results import sampled_design_from_dict, sampled_design_to_dict
 from qconvex.sampled.frequency import delta_variable
 from qconvex.sampled.hinf import STRUCTURAL_ZERO_TOLERANCE, SYNTHESIS_ROLL_OFF, w_to_delta_descriptor
 
@@ -85,6 +87,34 @@ def test_hinf_structure_in_samples_is_exact(k, q):
         numerator = numerator // np.polynomial.polynomial.Polynomial([-root, 1.0])
     # 1 - Q has q + 1 zeros at z = 1: the sensitivity numerator's leading zeros are exact
     assert not np.any(f.sensitivity_numerator()[:q + 1])
+
+
+def test_a_full_order_sampled_hinf_design_reports_the_order_of_its_filter():
+    problem = tustin_problem(1e-3, 0)
+    asked = Structure(2, 2, 0)
+    result = design(problem, asked, method="hinf")
+    order = result.delta_filter.order
+    assert order > asked.order   # full order: the weights' states
+    assert result.structure == Structure(order, 2, 0) and result.requested_structure == asked
+    again = sampled_design_from_dict(sampled_design_to_dict(result))
+    assert again.structure == result.structure and again.requested_structure == asked
+
+
+def test_orders_of_a_sampled_problem_start_from_the_best_design_below():
+    """design_orders on Q(z): each order embeds the one below with a cancelling pair
+    placed stably in the delta plane, so gamma never decreases with n; the full-order
+    H-infinity filter as a start is embedded too when it is of lower order."""
+    ts = 1e-3
+    problem = tustin_problem(ts, 0)
+    designs = design_orders(problem, [2, 3, 4], 2, 0, time_limit=30)
+    gammas = [d.gamma for d in designs]
+    assert all(b >= a * (1 - 1e-8) for a, b in zip(gammas, gammas[1:])), gammas
+    assert all(d.delta_filter.is_stable and d.structure.order == n
+               for d, n in zip(designs, (2, 3, 4)))
+    full = design(problem, Structure(2, 2, 0), method="hinf")
+    above = design(problem, Structure(full.delta_filter.order + 1, 2, 0), "socp",
+                   extra_starts=[full], time_limit=30)
+    assert above.gamma >= full.gamma * (1 - 1e-8)
 
 
 def test_reduced_and_raised_hinf_filters_have_the_structure_in_samples():
@@ -227,7 +257,7 @@ def test_lmi_matches_brute_force_on_a_one_parameter_case():
 def test_sampled_hinf_options_and_errors():
     ts = 1e-3
     problem = tustin_problem(ts)
-    with pytest.raises(ValueError, match="do not apply"):
+    with pytest.raises(InvalidOptionError, match="do not apply"):
         design(problem, Structure(3, 2, 1), method="hinf", pseudo_plant_pole=10.0)
     grid_only = SampledProblem(discrete_integral_weight(0, 5.0, ts), W_TD, ts, grid_points=200)
     with pytest.raises(InvalidWeightError, match="rational"):
@@ -240,3 +270,12 @@ def test_sampled_hinf_options_and_errors():
     assert "((c - s)/(c + s))^2" in details.pseudo_plant
     assert details.pseudo_plant_relative_degree == SYNTHESIS_ROLL_OFF
     assert details.central_controller
+
+
+def test_plots_of_a_sampled_design_end_at_the_nyquist_frequency():
+    """Beyond pi / Ts a response on the circle repeats (aliased values, not a roll-off)."""
+    from qconvex.plotting import default_frequencies
+    ts = 1e-3
+    result = design(tustin_problem(ts, 0), Structure(2, 2, 0), method="binomial")
+    grid = default_frequencies([result])
+    assert grid[-1] == pytest.approx(math.pi / ts, rel=1e-12) and grid[0] < 1e-2 * grid[-1]

@@ -91,12 +91,19 @@ def fitted_band(problem: Any, designs: Sequence[Any] = (),
 
 
 def default_frequencies(designs: Sequence[Any], points: int = DEFAULT_POINTS) -> np.ndarray:
-    """A log grid over :func:`fitted_band` (the data frequencies for data weights)."""
+    """A log grid over :func:`fitted_band` (the data frequencies for data weights).
+
+    For a sampled problem the grid ends at the Nyquist frequency pi / Ts.
+    """
     problem = designs[0].problem
     data = problem.data_frequencies()
     if data is not None:
         return data
     low, high = fitted_band(problem, designs)
+    sampling_time = getattr(problem, "sampling_time", None)
+    if sampling_time:   # a sampled response repeats beyond the Nyquist frequency
+        high = min(high, math.pi / float(sampling_time))
+        low = min(low, 1e-3 * high)
     return np.logspace(np.log10(low), np.log10(high), points)
 
 

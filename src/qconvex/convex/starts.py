@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..domains import CONTINUOUS, Domain
 from ..errors import InvalidStructureError
 from ..qfilter import FilterCoefficients, as_filter_coefficients
 from ..structure import Structure
@@ -68,8 +69,8 @@ class GivenStart:
     label: str
 
 
-def embedded_filter(coefficients: FilterCoefficients, structure: Structure
-                    ) -> FilterCoefficients | None:
+def embedded_filter(coefficients: FilterCoefficients, structure: Structure,
+                    domain: Domain = CONTINUOUS) -> FilterCoefficients | None:
     """The filter of the closure of Omega(n, k, q) equal to a lower-order one (notes).
 
     Parameters
@@ -78,6 +79,9 @@ def embedded_filter(coefficients: FilterCoefficients, structure: Structure
         Q' of order m <= n.
     structure : Structure
         Omega(n, k, q).
+    domain : Domain, optional
+        Where the poles live (default continuous time; for a sampled problem the
+        delta plane): c is lowered until -c is a stable pole there.
 
     Returns
     -------
@@ -100,8 +104,7 @@ def embedded_filter(coefficients: FilterCoefficients, structure: Structure
         return None
     if m == structure.order:
         return coefficients
-    poles = coefficients.poles()
-    c = EXTRA_POLE_FACTOR * float(np.max(np.abs(poles))) if poles.size else 1.0
+    c = _padding_pole(coefficients.poles(), domain)
     factor = np.array([1.0])
     for _ in range(structure.order - m):
         factor = np.convolve(factor, [1.0, 1.0 / c])  # (1 + s / c): a_0 stays
@@ -110,41 +113,75 @@ def embedded_filter(coefficients: FilterCoefficients, structure: Structure
     return FilterCoefficients(numerator, denominator)
 
 
-def _adapted_poles(poles: NDArray[np.complex128], order: int) -> NDArray[np.complex128]:
+def _padding_pole(poles: NDArray[np.complex128], domain: Domain) -> float:
+    """c > 0 with -c stable in the domain: EXTRA_POLE_FACTOR times the fastest pole.
+
+    In the delta plane -c is stable for c < 2 / Ts; c is halved until it is (a
+    cancelling pair is exact wherever it sits, so only its conditioning moves).
+    """
+    c = EXTRA_POLE_FACTOR * float(np.max(np.abs(poles))) if poles.size else 1.0
+    for _ in range(64):
+        if domain.is_stable(np.array([-c])):
+            break
+        c *= 0.5
+    return c
+
+
+def _adapted_poles(poles: NDArray[np.complex128], order: int,
+                   domain: Domain) -> NDArray[np.complex128]:
     """``order`` poles from a set: its slowest, or padded with real poles above it."""
     if poles.size >= order:
         return drop_fastest(poles, order)
-    top = EXTRA_POLE_FACTOR * float(np.max(np.abs(poles))) if poles.size else 1.0
-    return np.concatenate([poles, -top * np.ones(order - poles.size)])
+    return np.concatenate([poles, -_padding_pole(poles, domain) * np.ones(order - poles.size)])
 
 
-def given_start(entry: object, structure: Structure, index: int) -> GivenStart:
+def _given_coefficients(entry: object) -> FilterCoefficients | None:
+    """The filter of an entry in the route's variable, or None for a pole set.
+
+    A sampled design or a :class:`qconvex.sampled.DeltaFilter` gives its delta
+    coefficients (the variable of the sampled routes); a design, transfer function
+    or FilterCoefficients its coefficients in s.
+    """
+    entry = getattr(entry, "delta_filter", entry)
+    inner = getattr(entry, "coefficients", None)
+    if isinstance(inner, FilterCoefficients) and hasattr(entry, "sampling_time"):
+        return inner
+    q_filter = getattr(entry, "q_filter", entry)
+    if isinstance(q_filter, FilterCoefficients) or hasattr(q_filter, "ninputs"):
+        return as_filter_coefficients(q_filter)
+    return None
+
+
+def given_start(entry: object, structure: Structure, index: int,
+                domain: Domain = CONTINUOUS) -> GivenStart:
     """A :class:`GivenStart` from an ``extra_starts`` entry.
 
     Parameters
     ----------
     entry : sequence of complex, FilterCoefficients, control.TransferFunction or Design
-        A pole set (rad/s), or a filter (a :class:`qconvex.Design` gives its
-        ``q_filter``): embedded when it lies in the closure of Omega(n, k, q), else
-        its poles (adapted to n) alone.
+        A pole set (rad/s; in the delta plane for a sampled problem), or a filter
+        (a :class:`qconvex.Design` gives its ``q_filter``, a sampled design or
+        ``DeltaFilter`` its delta coefficients): embedded when it lies in the
+        closure of Omega(n, k, q), else its poles (adapted to n) alone.
     structure : Structure
         Omega(n, k, q).
     index : int
         Its position (1-based) for the label.
+    domain : Domain, optional
+        Where the poles must be stable (default continuous time).
 
     Raises
     ------
     InvalidStructureError
         If the entry is neither a pole set nor a filter, or its poles are not stable.
     """
-    q_filter = getattr(entry, "q_filter", entry)
-    if isinstance(q_filter, FilterCoefficients) or hasattr(q_filter, "ninputs"):
-        coefficients = as_filter_coefficients(q_filter)
-        embedded = embedded_filter(coefficients, structure)
-        if embedded is not None:
+    coefficients = _given_coefficients(entry)
+    if coefficients is not None:
+        embedded = embedded_filter(coefficients, structure, domain)
+        if embedded is not None and domain.is_stable(embedded.poles()):
             label = f"extra start {index}: filter of order {coefficients.order}"
             return GivenStart(embedded.poles(), embedded, label)
-        poles = _adapted_poles(coefficients.poles(), structure.order)
+        poles = _adapted_poles(coefficients.poles(), structure.order, domain)
         label = f"extra start {index}: poles of a filter of order {coefficients.order}"
     else:
         try:
@@ -153,9 +190,9 @@ def given_start(entry: object, structure: Structure, index: int) -> GivenStart:
             raise InvalidStructureError(
                 f"extra_starts entry {index} must be a pole set or a filter, got "
                 f"{type(entry).__name__}") from error
-        poles = _adapted_poles(poles, structure.order)
+        poles = _adapted_poles(poles, structure.order, domain)
         label = f"extra start {index}: poles"
-    if poles.size == 0 or not np.all(np.isfinite(poles)) or np.any(poles.real >= 0.0):
+    if poles.size == 0 or not np.all(np.isfinite(poles)) or not domain.is_stable(poles):
         raise InvalidStructureError(
             f"extra_starts entry {index} has poles that are not finite and stable: "
             f"{np.asarray(poles).tolist()}")

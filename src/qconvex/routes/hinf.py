@@ -60,7 +60,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import ClassVar
 
-from ..errors import InfeasibleError, SolverError, TimeLimitError
+from ..errors import InfeasibleError, InvalidOptionError, SolverError, TimeLimitError
 from ..hinf.internal_model import CandidateError
 from ..hinf.reduction import raise_order, reduce_filter
 from ..hinf.synthesis import (INTERNAL_MODELS, ExactImage, SearchSettings, SynthesisResult,
@@ -283,7 +283,7 @@ class HinfRoute(Route):
         image = _exact_image(problem, structure)
         if image is not None:
             if self.pseudo_plant is not None or self.pseudo_plant_pole is not None:
-                raise ValueError(
+                raise InvalidOptionError(
                     f"pseudo_plant and pseudo_plant_pole do not apply to a {type(problem).__name__}: "
                     f"its synthesis uses the exact pseudo plant of its image ({image.description})")
             setup = setup_synthesis(

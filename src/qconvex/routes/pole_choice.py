@@ -67,6 +67,7 @@ from ..convex.poles import (
     scale_search,
     update_poles,
 )
+from ..domains import domain_of
 from ..errors import InfeasibleError, QconvexError, SolverError, TimeLimitError
 from ..evaluation import candidate_gamma
 from ..families import family_denominator
@@ -343,7 +344,7 @@ def _extra_starts(options: ConvexRouteOptions, problem: StackedProblem, structur
     for index, entry in enumerate(options.extra_starts, start=1):
         if deadline.expired():
             break
-        given = given_start(entry, structure, index)
+        given = given_start(entry, structure, index, domain_of(problem))
         denominator = denominator_from_poles(given.poles, structure)
         result = design_fixed_poles(problem, ScaledFilter.from_denominator(denominator, structure),
                                     settings, deadline)

@@ -45,7 +45,8 @@ import numpy as np
 
 from ..errors import InfeasibleError, InvalidArgumentError, InvalidStructureError, UnknownNameError
 from ..physical_limit import LimitFamily, register_limit_family
-from ..pipeline import ROUTES, canonical_method, make_route, register_designer, run_route
+from ..pipeline import (ROUTES, canonical_method, make_route, register_designer, returned_structure,
+                        run_route)
 from ..results import GammaBracket, Status
 from ..structure import Structure
 from .delta import DeltaFilter
@@ -55,8 +56,8 @@ from .results import SampledDesign
 
 __all__ = ["design_sampled", "SAMPLED_METHODS"]
 
-#: The methods that design sampled filters (the others are continuous-time only): the
-#: routes with ``designs_sampled``.
+#: The methods that design sampled filters: the routes with ``designs_sampled`` (every
+#: built-in route; a registered route without it is refused for a SampledProblem).
 SAMPLED_METHODS = tuple(name for name, route in ROUTES.items() if route.designs_sampled)
 
 
@@ -113,9 +114,12 @@ def design_sampled(
 
     Raises
     ------
-    ValueError
-        For an unknown method or one that does not design sampled filters (every
-        built-in method does); unknown options raise TypeError.
+    UnknownNameError
+        (a ``ValueError``) For an unknown method or one that does not design
+        sampled filters (every built-in method does).
+    InvalidArgumentError, UnknownOptionError, InvalidOptionError
+        For a problem or structure of the wrong type, an unknown option (with the
+        nearest valid name) or an option that does not apply.
     InvalidStructureError
         If the structure does not fit the problem, given poles are not stable in z,
         or a route returned a filter outside the structure.
@@ -160,8 +164,10 @@ def design_sampled(
             bracket=GammaBracket(0.0, outcome.upper_bound), status=Status.INFEASIBLE,
             statistics=statistics,
         )
+    returned = returned_structure(structure, outcome.filter)
     return SampledDesign(
-        method=method, structure=structure, q_filter=delta_filter.to_transfer_function(),
+        method=method, structure=returned, requested_structure=None if returned == structure else structure,
+        q_filter=delta_filter.to_transfer_function(),
         evaluation=evaluation, statistics=statistics,
         bracket=GammaBracket(evaluation.gamma, outcome.upper_bound),
         claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,

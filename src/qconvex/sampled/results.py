@@ -189,6 +189,8 @@ def sampled_design_to_dict(design: SampledDesign) -> dict:
         "sampling_time": to_jsonable(design.sampling_time),
         "method": design.method,
         "structure": to_jsonable(design.structure),
+        **({} if design.requested_structure is None else
+           {"requested_structure": to_jsonable(design.requested_structure)}),
         "delta_filter": {
             "numerator": to_jsonable(design.delta_filter.numerator),
             "denominator": to_jsonable(design.delta_filter.denominator),
@@ -255,4 +257,6 @@ def sampled_design_from_dict(data: dict) -> SampledDesign:
         statistics=SolverStatistics(**statistics), bracket=GammaBracket(**from_jsonable(data["bracket"])),
         claimed_gamma=from_jsonable(data["claimed_gamma"]), details=details, problem=problem,
         delta_filter=delta_filter,
+        requested_structure=(Structure(**data["requested_structure"])
+                             if data.get("requested_structure") else None),
     )
