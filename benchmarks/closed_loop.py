@@ -7,7 +7,7 @@ A. Accuracy on a plant with modes from 1 to 1e5 rad/s: ||W_T T||_inf (16), ||S||
    (python-control transfer-function algebra, then control.linfnorm), against a
    reference from the factored closed form on a dense grid refined by a bounded
    scalar search around every candidate peak.
-B. The built-in two-inertia joint (DESIGN.md section 4): Butterworth Q in
+B. The built-in two-inertia joint (``qconvex.cases``): Butterworth Q in
    Omega(3, 2, 1) over bandwidth: ||W_TD Q|| (25), ||W_T T|| (16), stability over
    the perturbation set, step-disturbance and sensor-noise figures on the elastic
    plant; plus an overestimated-inertia nominal model that a 4th-order Q destabilises.

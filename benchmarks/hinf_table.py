@@ -1,4 +1,4 @@
-"""H-infinity route: claimed vs verified gamma, orders, time, and the traps of DESIGN.md 2.
+"""H-infinity route: claimed vs verified gamma, orders, time, and its numerical traps.
 
 Run:  python benchmarks/hinf_table.py            (about a minute on 2 cores)
 

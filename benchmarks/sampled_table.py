@@ -1,4 +1,4 @@
-"""Sampled-data DOBs (issue 5, item 6): discrete Q(z) for the HDD benchmark, verified in z.
+"""Sampled-data DOBs: discrete Q(z) for the HDD benchmark, verified in z.
 
 Run:  python benchmarks/sampled_table.py          (about fifteen minutes on 2 cores)
       python benchmarks/sampled_table.py D        (section D alone, about ten minutes)

@@ -446,7 +446,7 @@ def design_fixed_poles(
     if structure.free_coefficients == 0 and continuous and coefficients is None \
             and status is Status.STALLED:
         # the poles fix the whole filter: a failed cone solve says nothing about it
-        # (Clarabel AlmostSolved on a one-variable program, FAILURES.md #14), the
+        # (Clarabel AlmostSolved on a one-variable program, a case the property tests found), the
         # exact evaluation does.  Only as a fallback: the cone solution's grid and
         # duals feed the pole search (measured: using the shortcut always cut the
         # closed-loop socp (20) design at Omega(3, 2, 1) from 570 to 72)

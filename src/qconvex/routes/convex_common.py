@@ -197,7 +197,8 @@ class ConvexRouteOptions(Route):
     certificate_tolerance : float, optional
         Allowed relative gap between verified and gridded gamma (default: tolerance).
     max_solves : int, optional
-        Cone solves per gamma search.
+        Cone solves per gamma search (the fallback of the direct fixed-pole
+        program, and the LMI's search).
     max_refinements : int, optional
         Certificate rounds per fixed-pole design.
     solver_max_iterations : int, optional
