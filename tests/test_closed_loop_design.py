@@ -32,6 +32,7 @@ from qconvex import (
     evaluate,
     frequency_data_weight,
     gridded_gamma,
+    hinf_limit,
     integral_weight,
     makeweight,
     robust_stability_norm,
@@ -173,9 +174,6 @@ def test_formulation_and_option_errors(problem, derived):
         design(problem, STRUCTURE, "socp2")
     with pytest.raises(TypeError, match=r"design\(method='socp'\) got unknown option\(s\) \['bandwith'\]"):
         design(problem, STRUCTURE, "socp", bandwith=3.0)
-    with pytest.raises(ValueError, match=r"poles='hinf' takes the poles of the H-infinity Q of \(29\); "
-                                         r"the closed-loop rows of \(20\) have a constant part"):
-        design(problem, STRUCTURE, "socp", poles="hinf")
     with pytest.raises(InvalidWeightError, match=r"method 'hinf' needs rational weights W_TD, W_C, but "
                                                  r"the derived weights are frequency data"):
         design(problem, Structure(3, 2, 1), "hinf", weights=dict(kind="data", points=200))
@@ -253,3 +251,48 @@ def test_frequency_data_inner_loop_problem_with_pole_updates():
     b = design(rational, Structure(3, 2, 0), method="socp", grid=tuple(omega))
     assert a.details.n_pole_updates >= 1
     assert a.gamma == pytest.approx(b.gamma, rel=1e-3)
+
+
+def dc_motor_loop() -> ClosedLoopProblem:
+    """A DC motor with an integrator under a lead controller (not a built-in case)."""
+    s = control.tf("s")
+    return ClosedLoopProblem(50 / (s * (0.02 * s + 1)), 0.5 * (s / 10 + 1) / (s / 100 + 1),
+                             makeweight(0.1, 150.0, 4.0, order=2), 1 / ((s + 1e-3) * (s + 2e-3)))
+
+
+def test_the_direct_pole_search_starts_from_the_h_infinity_design_of_20(problem):
+    """The synthesis of (20) itself (offset block W_T T0) gives the direct SOCP a start
+    and a certified bound; the design stays below that bound."""
+    direct = design(problem, STRUCTURE, "socp", sufficient_start=False)
+    # Omega(4, 2, 1) is below the synthesis' full order: its reduced poles start
+    assert any(source.startswith("hinf") for source in direct.details.start_sources)
+    limit = hinf_limit(problem, 2, Q_ORDER)
+    assert direct.bracket.upper == pytest.approx(limit.upper, rel=1e-6)
+    assert direct.gamma <= limit.upper
+
+
+def test_at_the_full_order_the_direct_design_keeps_the_h_infinity_filter_of_20(problem):
+    """At n >= the synthesis' order its filter is embedded: the direct design reaches
+    the limit of (20), where the fixed-pole program at those poles alone (spread over
+    nine decades) loses almost all of it."""
+    limit = hinf_limit(problem, 2, Q_ORDER)
+    order = limit.design.coefficients.order
+    direct = design(problem, Structure(order, 2, Q_ORDER), "socp", sufficient_start=False)
+    assert direct.gamma >= limit.gamma * (1 - 1e-8)
+    assert direct.gamma <= limit.upper
+
+
+def test_the_direct_route_is_never_below_the_route_through_29_at_the_same_structure():
+    """The paper's route (bound-data weights) lands in another optimum of the pole
+    search on this loop; as a start of the direct search its filter is embedded
+    exactly, so the direct design is at least as good (measured: without that start
+    1.00e4 against 1.09e4 at Omega(7, 2, 1))."""
+    loop = dc_motor_loop()
+    structure = Structure(7, 2, 1)
+    paper = design(loop, structure, "socp", formulation="sufficient",
+                   weights=loop.derive_weights(kind="data"), time_limit=30.0)
+    direct = design(loop, structure, "socp", time_limit=60.0)
+    assert any(source.startswith("extra start") for source in direct.details.start_sources)
+    assert direct.gamma >= paper.gamma * (1 - 1e-8)
+    with pytest.raises(ValueError, match="does not search poles"):
+        design(loop, structure, "socp", sufficient_start=True, **FIXED)

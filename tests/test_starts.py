@@ -64,13 +64,14 @@ def test_filters_outside_the_closure_give_their_poles_only() -> None:
 
 def test_extra_start_filter_of_lower_order_is_never_lost() -> None:
     problem = problem_for(1)
-    low = design(problem, Structure(4, 2, 1), method="socp")
-    high = design(problem, Structure(5, 2, 1), method="socp", extra_starts=[low])
+    # without the H-infinity start, whose full-order filter would win at n = 5
+    low = design(problem, Structure(4, 2, 1), method="socp", hinf_start=False)
+    high = design(problem, Structure(5, 2, 1), method="socp", extra_starts=[low], hinf_start=False)
     assert high.gamma >= low.gamma * (1 - MONOTONE)
     assert any(label.startswith("extra start 1") for label in high.details.start_sources) \
         or high.details.pole_source.startswith("extra start")
     # the same inputs, the same filter bit for bit
-    again = design(problem, Structure(5, 2, 1), method="socp", extra_starts=[low])
+    again = design(problem, Structure(5, 2, 1), method="socp", extra_starts=[low], hinf_start=False)
     assert np.array_equal(again.coefficients.numerator, high.coefficients.numerator)
     assert np.array_equal(again.coefficients.denominator, high.coefficients.denominator)
     assert again.gamma == high.gamma

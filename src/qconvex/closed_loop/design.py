@@ -50,6 +50,16 @@ relaxation |L + Q| <= |L| + |Q| (22), which leads to (23)-(29), is not needed.  
 SOCP route's certificate verifies (20) with the exact evaluator on the rows; the
 design is then verified again, with the internal stability of the loop with DOB.
 
+The pole search of (20) starts where the other routes end: from the poles of the
+full-order H-infinity design of (20) (reduced to n below its order; its certified
+bound is the search's upper bound and early stop), from the families' bandwidth
+search, and (``sufficient_start``) from the filter of the paper's route at the same
+structure, embedded exactly.  The search is local, and on loops nobody tuned for
+these starts land in different optima (measured on a DC motor loop at Omega(7, 2,
+1): 1.00e4 from the search's own starts, 1.09e4 with the (29) route's filter).
+For a gamma that never decreases with n, design the orders in turn with
+:func:`qconvex.design_orders`.
+
 This module registers :func:`design_closed_loop` with :func:`qconvex.pipeline.design`.
 
 References
@@ -63,14 +73,14 @@ References
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Mapping
 
 import control
 
 from .. import pipeline
 from ..physical_limit import LimitFamily, register_limit_family
-from ..errors import InfeasibleError, InvalidOptionError, InvalidWeightError
+from ..errors import InfeasibleError, InvalidOptionError, InvalidWeightError, QconvexError
 from ..qfilter import FilterCoefficients, as_filter_coefficients
 from ..results import Design, GammaBracket, RouteDetails, SolverStatistics, Status
 from ..structure import Structure
@@ -230,7 +240,12 @@ def design_closed_loop(
         frequency-data problem.
     **options
         The route's options (as for (29); the direct route needs the SOCP's
-        ``cone_form="stacked"``, which is (20) itself).
+        ``cone_form="stacked"``, which is (20) itself).  The direct route with the
+        default pole search also takes ``sufficient_start`` (default True there):
+        the pole search of (20) starts also from the filter of the paper's route
+        (the same method on (29) with bound-data weights, half the time limit), so
+        the direct design is never below the sufficient route's at the same
+        structure.  ``sufficient_start=False`` saves that design's time.
 
     Returns
     -------
@@ -302,11 +317,28 @@ def design_closed_loop(
 def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str,
                    options: Mapping[str, object]) -> ClosedLoopDesign:
     """(20) on its rows with the route (see "The direct route" in the module notes)."""
+    options = dict(options)
+    sufficient_start = options.pop("sufficient_start", None)
     route = pipeline.make_route(method, options)
     if getattr(route, "cone_form", "stacked") != "stacked":
         raise InvalidOptionError("(20) is a stacked norm; the direct route uses the 'stacked' cone form")
     problem.check_structure(structure)
+    searches = _searches_poles(route)
+    if sufficient_start is None:
+        sufficient_start = searches
+    elif sufficient_start and not searches:
+        raise InvalidOptionError(
+            "sufficient_start=True starts the pole search of (20) from the (29) route's "
+            f"filter; method {method!r} with these options does not search poles (give "
+            "poles=None and no denominator, or leave sufficient_start unset)")
+    start_time = time.perf_counter()
+    if sufficient_start:
+        start = _sufficient_route_start(problem, structure, method, route)
+        if start is not None:
+            route = replace(route, extra_starts=tuple(route.extra_starts) + (start,))
     outcome, statistics = pipeline.run_route(route, problem.rows, structure)
+    if sufficient_start:
+        statistics = replace(statistics, wall_time=time.perf_counter() - start_time)
     evaluation = evaluate_closed_loop(problem, outcome.filter)
     if not evaluation.feasible:
         raise InfeasibleError(
@@ -322,6 +354,34 @@ def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str
         statistics=statistics, bracket=GammaBracket(evaluation.gamma, outcome.upper_bound),
         claimed_gamma=outcome.claimed_gamma, details=outcome.details, problem=problem,
     )
+
+
+def _searches_poles(route: object) -> bool:
+    """Whether the route runs the default pole search (it then takes ``extra_starts``)."""
+    return (hasattr(route, "extra_starts") and getattr(route, "poles", None) is None
+            and getattr(route, "denominator", None) is None)
+
+
+def _sufficient_route_start(problem: ClosedLoopProblem, structure: Structure, method: str,
+                            route: object) -> FilterCoefficients | None:
+    """The (29) route's filter at the same structure, a start of the direct pole search.
+
+    The paper's route solves (29) on weights derived from (20) (bound data, which
+    is the tightest and needs no fit); its filter is feasible for (20) whenever it
+    verifies there, and the pole search of (20) lands in different optima from
+    different starts.  Started from it too, the direct design is at least as good
+    as the sufficient route's at the same structure (the extra start is refined
+    and kept when it wins).  Half the route's time limit; None when that design
+    fails (the direct search then runs from its own starts).
+    """
+    limit = getattr(route, "time_limit", None)
+    try:
+        derived = problem.derive_weights(kind="data")
+        inner = pipeline.design(derived.problem, structure, method,
+                                time_limit=None if limit is None else 0.5 * limit)
+    except QconvexError:
+        return None
+    return inner.coefficients
 
 
 def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method: str,

@@ -120,6 +120,10 @@ class HinfPoles:
         (None when the H-infinity route has none).
     riccati_tests : int
         Riccati tests the H-infinity search spent.
+    full_filter : FilterCoefficients or None
+        The full-order Q itself (a start of the pole search for n >= its order:
+        embedded exactly, where a fixed-pole program at its poles may lose it to
+        the conditioning of poles spread over many decades).
     """
 
     poles: NDArray[np.complex128]
@@ -132,6 +136,7 @@ class HinfPoles:
     upper: float | None
     riccati_tests: int
     slow_poles: tuple[complex, ...] = ()
+    full_filter: FilterCoefficients | None = None
 
 
 def split_artefacts(coefficients: FilterCoefficients, threshold: float) -> tuple[
@@ -269,7 +274,7 @@ def hinf_poles(problem: InnerLoopProblem, structure: Structure, deadline: Deadli
         artefacts=tuple(complex(p) for p in artefacts), threshold=float(threshold),
         slow_order=r, limit_gamma=float(full.details.full_order_gamma),
         upper=full.upper_bound, riccati_tests=int(full.n_solves),
-        slow_poles=tuple(complex(p) for p in slow_poles),
+        slow_poles=tuple(complex(p) for p in slow_poles), full_filter=coefficients,
     )
 
 

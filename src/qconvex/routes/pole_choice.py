@@ -201,13 +201,6 @@ def choose_poles(options: ConvexRouteOptions, problem: StackedProblem, structure
         result = design_fixed_poles(problem, start, settings, deadline)
         solves += result.n_solves
     elif options.poles == HINF_POLES:
-        if problem.robustness_offset is not None:
-            raise ValueError(
-                "poles='hinf' takes the poles of the H-infinity Q of (29); the closed-loop rows "
-                "of (20) have a constant part W_T T0 that synthesis does not see.  Give the "
-                "poles explicitly (e.g. design(problem, structure, 'hinf').details) or use "
-                "poles=None"
-            )
         source = "hinf"
         start_poles = hinf_poles(problem, structure, deadline, synthesise=HinfRoute().solve)
         hinf_note, limit_upper = _describe(start_poles), start_poles.upper
@@ -266,19 +259,25 @@ def _searched_poles(options: ConvexRouteOptions, problem: StackedProblem, struct
     # with a pole search to follow, the starts need only the scan's accuracy
     searching = options.number_of_updates() != 0
     given, solves = _extra_starts(options, problem, structure, deadline, settings)
-    # the H-infinity synthesis solves rows W_A (1 - Q), W_B Q without a constant
-    # part: for the closed-loop rows of (20) (c = W_T T0) neither its poles nor its
-    # bound belong to the problem, so the families start alone
-    if options.poles is None and options.hinf_start and problem.robustness_offset is None:
+    # the synthesis takes the constant part c = W_T T0 of the closed-loop rows of
+    # (20) as one more block of its generalised plant, so its poles and its bound
+    # belong to the direct (20) problem as well as to (29)
+    if options.poles is None and options.hinf_start:
         candidate, hinf_gamma, hinf_note, limit_upper, start_poles = _hinf_candidate(
             problem, structure, settings, deadline)
         if candidate is not None:
             solves += candidate.n_solves
             starts.append(_Start(candidate, "hinf start"))
-            limit_upper, dropped = _checked_limit(limit_upper, [candidate.verified_gamma])
+        full, spent = _full_order_start(problem, structure, start_poles, deadline, settings)
+        solves += spent
+        if full is not None:
+            starts.append(full)
+            hinf_note += f"; full-order filter embedded: {full.result.verified_gamma:.6g}"
+        if starts:
+            best = max(start.result.verified_gamma for start in starts)
+            limit_upper, dropped = _checked_limit(limit_upper, [best])
             hinf_note += dropped
-            if limit_upper is not None \
-                    and candidate.verified_gamma >= (1.0 - options.tolerance) * limit_upper:
+            if limit_upper is not None and best >= (1.0 - options.tolerance) * limit_upper:
                 hinf_note += (f"; within tolerance={options.tolerance:g} of the certified bound "
                               f"{limit_upper:.6g}: bandwidth search skipped")
                 starts += given
@@ -340,8 +339,15 @@ def _extra_starts(options: ConvexRouteOptions, problem: StackedProblem, structur
     start is never below the filter it came from.  Returns (the starts that have a
     verified filter, cone solves spent).
     """
+    return _given_starts(options.extra_starts, problem, structure, deadline, settings)
+
+
+def _given_starts(entries, problem: StackedProblem, structure: Structure, deadline: Deadline,
+                  settings: FixedPoleSettings, label: str | None = None
+                  ) -> tuple[list[_Start], int]:
+    """The certified starts of pole sets or filters (see :func:`_extra_starts`)."""
     starts, solves = [], 0
-    for index, entry in enumerate(options.extra_starts, start=1):
+    for index, entry in enumerate(entries, start=1):
         if deadline.expired():
             break
         given = given_start(entry, structure, index, domain_of(problem))
@@ -354,7 +360,7 @@ def _extra_starts(options: ConvexRouteOptions, problem: StackedProblem, structur
             if warm is not None and warm.verified_gamma > result.verified_gamma:
                 result = warm
         if result.coefficients is not None and result.verified_gamma > 0.0:
-            starts.append(_Start(result, given.label))
+            starts.append(_Start(result, given.label if label is None else label))
     return starts, solves
 
 
@@ -557,6 +563,27 @@ def _hinf_candidate(problem: InnerLoopProblem, structure: Structure, settings: F
         return None, 0.0, note + "; no verified filter at these poles", start_poles.upper, \
             start_poles
     return result, result.verified_gamma, note, start_poles.upper, start_poles
+
+
+def _full_order_start(problem: StackedProblem, structure: Structure, start_poles: HinfPoles | None,
+                      deadline: Deadline, settings: FixedPoleSettings) -> tuple[_Start | None, int]:
+    """The full-order H-infinity filter itself as a start, for n at or above its order.
+
+    Embedded with cancelling pole-zero pairs (:mod:`qconvex.convex.starts`), it
+    keeps its verified gamma, the limit for k: at n >= its order the design is never
+    below it.  The fixed-pole program at its poles alone may lose it when they
+    spread over many decades (measured on (20) for the joint, poles from 7e-3 to
+    1e7 rad/s: 6.3 against 4176).  Returns (the start or None, cone solves spent).
+    """
+    if start_poles is None or start_poles.full_filter is None \
+            or start_poles.full_filter.order > structure.order:
+        return None, 0
+    try:
+        starts, solves = _given_starts([start_poles.full_filter], problem, structure, deadline,
+                                       settings, label="hinf full order")
+    except QconvexError:
+        return None, 0
+    return (starts[0] if starts else None), solves
 
 
 def _reduced_start(options: ConvexRouteOptions, problem: StackedProblem, structure: Structure,
