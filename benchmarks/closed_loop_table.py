@@ -25,7 +25,9 @@ the SOCP on (29) with the certified rational weights and with the bounds themsel
 data (:func:`qconvex.closed_loop.derive_weights`); ``hinf (29)``, the paper's route
 (full order; ``reduced`` to n for n > k + q); ``hinf (20)``, the full-order synthesis
 of (20) itself (the limit's own filter) and ``hinf (20) reduced`` to n; ``binomial
-(29)`` at n = k + q.
+(29)`` at n = k + q; ``socp (20) all starts``, the direct SOCP started also from every
+other route's filter of order <= n and from the best such design of the lower n
+(``extra_starts``): at least every route, non-decreasing in n.
 """
 
 from __future__ import annotations
@@ -100,7 +102,8 @@ def run(name: str, q: int, extras: tuple[int, ...], family: bool) -> None:
     header = (f"  {'route':<22} {'n':>2} {'gamma(20)':>10} {'/limit':>7} {'gamma(29)':>10} "
               f"{'||W_T T||':>8}" + (f" {'stable':>7} {'max|dT|':>7}" if family and case else "")
               + f" {'time':>6}")
-    for extra in extras:
+    best_below = None
+    for extra in sorted(extras):
         structure = qc.Structure(k + q + extra, k, q)
         print(f"\n  {structure}\n{header}\n  " + "-" * (len(header) - 2))
         runs = []
@@ -115,6 +118,7 @@ def run(name: str, q: int, extras: tuple[int, ...], family: bool) -> None:
             ("socp (29) data", "socp", dict(formulation="sufficient", weights=data), data_time),
             ("socp (20)", "socp", {}, 0.0),
         ]
+        found = []
         for label, method, options, extra_time in runs:
             start = time.perf_counter()
             try:
@@ -122,8 +126,23 @@ def run(name: str, q: int, extras: tuple[int, ...], family: bool) -> None:
             except qc.QconvexError as error:
                 print(f"  {label:<22} failed: {type(error).__name__}: {str(error)[:90]}")
                 continue
+            found.append(result)
             print_row(label, result, limit, time.perf_counter() - start + extra_time,
                       case if family else None, problem)
+        # every other route's filter and the best lower-order one as starts: the direct
+        # design at least as good as every route and non-decreasing in n
+        starts = [r for r in found if r.coefficients.order <= structure.order]
+        starts += [best_below] if best_below is not None else []
+        start = time.perf_counter()
+        try:
+            result = qc.design(problem, structure, "socp", extra_starts=starts)
+        except qc.QconvexError as error:
+            print(f"  {'socp (20) all starts':<22} failed: {type(error).__name__}: {str(error)[:90]}")
+        else:
+            print_row("socp (20) all starts", result, limit, time.perf_counter() - start,
+                      case if family else None, problem)
+            if best_below is None or result.gamma >= best_below.gamma:
+                best_below = result
     if limit is not None:
         print_row("hinf (20) full order", limit.design, limit, limit.statistics.wall_time,
                   case if family else None, problem)
