@@ -141,6 +141,8 @@ def test_socp_reports_time_limit_when_the_bandwidth_scan_was_cut_short(monkeypat
         return original(problem, structure, family, settings, deadline, *args, **kwargs)
 
     monkeypatch.setattr(pole_choice, "bandwidth_search", expire_then_scan)
+    # without the embedded full-order filter, which reaches the bound here and skips the scan
+    monkeypatch.setattr(pole_choice, "_full_order_start", lambda *args: (None, 0))
     result = design(JOINT_LIKE, Structure(5, 2, 1), method="socp", time_limit=60.0)
     assert result.details.pole_source == "hinf start" and result.gamma > 0
     assert result.statistics.status is Status.TIME_LIMIT
