@@ -296,3 +296,24 @@ def test_the_direct_route_is_never_below_the_route_through_29_at_the_same_struct
     assert direct.gamma >= paper.gamma * (1 - 1e-8)
     with pytest.raises(ValueError, match="does not search poles"):
         design(loop, structure, "socp", sufficient_start=True, **FIXED)
+
+
+def test_the_start_from_the_route_through_29_shares_the_time_limit(problem, monkeypatch):
+    """One time limit for the (29) design that gives the start and the direct search:
+    the direct route gets what the first design left."""
+    import qconvex.closed_loop.design as closed_loop_design
+    from qconvex import pipeline
+
+    limits = []
+    original = pipeline.run_route
+
+    def recording(route, rows, structure):
+        limits.append(route.time_limit)
+        return original(route, rows, structure)
+
+    monkeypatch.setattr(pipeline, "run_route", recording)
+    result = closed_loop_design.design_closed_loop(problem, Structure(5, 2, 1), "socp", time_limit=30.0)
+    # run_route ran twice: the (29) design (at most half the limit), then (20) with the rest
+    assert len(limits) == 2 and limits[0] <= 15.0
+    spent = result.statistics.wall_time
+    assert 30.0 - spent - 1e-9 <= limits[1] < 30.0

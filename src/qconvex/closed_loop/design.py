@@ -245,7 +245,8 @@ def design_closed_loop(
         the pole search of (20) starts also from the filter of the paper's route
         (the same method on (29) with bound-data weights, half the time limit), so
         the direct design is never below the sufficient route's at the same
-        structure.  ``sufficient_start=False`` saves that design's time.
+        structure; ``time_limit`` bounds both designs together.
+        ``sufficient_start=False`` saves that design's time.
 
     Returns
     -------
@@ -336,6 +337,10 @@ def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str
         start = _sufficient_route_start(problem, structure, method, route)
         if start is not None:
             route = replace(route, extra_starts=tuple(route.extra_starts) + (start,))
+        limit = getattr(route, "time_limit", None)
+        if limit is not None:   # one time limit for both designs (a tenth at least for this one)
+            elapsed = time.perf_counter() - start_time
+            route = replace(route, time_limit=max(limit - elapsed, 0.1 * limit))
     outcome, statistics = pipeline.run_route(route, problem.rows, structure)
     if sufficient_start:
         statistics = replace(statistics, wall_time=time.perf_counter() - start_time)
