@@ -77,3 +77,29 @@ def test_compare_command(tmp_path, capsys):
 def test_compare_command_rejects_unknown_labels(tmp_path, capsys):
     assert main(["compare", "--methods", "magic", "--output", str(tmp_path)]) == 2
     assert "unknown method label(s) ['magic']" in capsys.readouterr().err
+
+
+def test_every_gamma_is_a_fraction_of_the_certified_limits_of_29_and_20():
+    """The limit rows carry the certified bounds of hinf_limit on (29) and on (20);
+    every row's fractions are its gammas over them, and none exceeds 1."""
+    from qconvex import hinf_limit
+
+    variants = (Variant("butterworth", "butterworth", classical=True),
+                Variant("socp (20) direct", "socp", (("poles", "butterworth"),), closed_loop=True),
+                Variant("limit (29)", "hinf", limit=True),
+                Variant("limit (20)", "hinf", closed_loop=True, limit=True))
+    result = compare(["two_inertia_joint"], [1], variants, max_workers=1)
+    rows = {row.label: row for row in result.rows}
+    assert all(row.succeeded for row in rows.values())
+    case = load_case("two_inertia_joint")
+    upper_29 = hinf_limit(case.inner_loop_problem(1), 2, 1).upper
+    upper_20 = hinf_limit(closed_loop_problem_of("two_inertia_joint", 1), 2, 1).upper
+    assert rows["limit (29)"].upper_bound == pytest.approx(upper_29, rel=1e-9)
+    assert rows["limit (20)"].upper_bound == pytest.approx(upper_20, rel=1e-9)
+    for row in rows.values():
+        assert row.fraction_29 == pytest.approx(row.gamma_29 / upper_29, rel=1e-9)
+        assert row.fraction_20 == pytest.approx(row.gamma_20 / upper_20, rel=1e-9)
+        assert row.fraction_29 <= 1.0 and row.fraction_20 <= 1.0
+    # the limit of (20) is the best filter for the whole loop: no route beats it
+    assert rows["limit (20)"].fraction_20 >= rows["socp (20) direct"].fraction_20
+    assert "/limit (20)" in result.to_markdown()

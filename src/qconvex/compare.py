@@ -13,13 +13,17 @@ independent yardsticks, whatever produced it:
   (:func:`qconvex.closed_loop.low_frequency_attenuation`);
 * the -3 dB bandwidth of Q, the peak of |1 - Q|, the design time and number of
   solves; optionally the stability over the case's perturbation set
-  (:func:`qconvex.closed_loop.check_plant_family`, Nyquist with the exact delay).
+  (:func:`qconvex.closed_loop.check_plant_family`, Nyquist with the exact delay);
+* /limit (29) and /limit (20): each gamma as a fraction of the certified upper bound
+  of :func:`qconvex.hinf_limit` on the same problem, (29) or the closed loop (20)
+  itself, for the relative degree k (1 is the best any stable filter can do).  The
+  two limits are rows of their own (their full-order filters, measured alike).
 
 The variants (:data:`DEFAULT_VARIANTS`): the classical filters at n = k + q, the
 H-infinity synthesis at full order and reduced to n, the SOCP with fixed family
 poles (bandwidth search only), with pole updates, with the poles of the H-infinity
-design, and its default, the LMI, and the direct SOCP of (20).  The fixed-order
-methods use n = k + q + ``order_offset`` (2 by default).
+design, and its default, the LMI, the direct SOCP of (20), and the two limits.  The
+fixed-order methods use n = k + q + ``order_offset`` (2 by default).
 
 Designs run in worker processes on the local cores; progress is printed as they
 finish; a failed design is a row with its error, never a lost run.
@@ -85,6 +89,10 @@ class Variant:
         Uses n = k + q (no free numerator coefficients) instead of k + q + offset.
     closed_loop : bool
         Designed on the closed-loop problem (20) instead of (29).
+    limit : bool
+        The full-order limit :func:`qconvex.hinf_limit` of that problem for the
+        case's k and the row's q (``method`` is "hinf"); its certified upper bound
+        is the denominator of the table's fractions.
     """
 
     label: str
@@ -92,6 +100,7 @@ class Variant:
     options: tuple[tuple[str, Any], ...] = ()
     classical: bool = False
     closed_loop: bool = False
+    limit: bool = False
 
 
 DEFAULT_VARIANTS: tuple[Variant, ...] = (
@@ -105,6 +114,8 @@ DEFAULT_VARIANTS: tuple[Variant, ...] = (
     Variant("socp default", "socp"),
     Variant("lmi", "lmi"),
     Variant("socp (20) direct", "socp", closed_loop=True),
+    Variant("limit (29)", "hinf", limit=True),
+    Variant("limit (20)", "hinf", closed_loop=True, limit=True),
 )
 
 
@@ -143,6 +154,13 @@ class ComparisonRow:
         Verified gamma of (29) on the case's weights and ||W_TD Q||_inf.
     gamma_20, robust_stability_norm : float or None
         Verified gamma of (20) and ||W_T T||_inf of (16).
+    upper_bound : float or None
+        For a limit row: the certified upper bound of its problem.
+    limit_of : str
+        "29" or "20" for a limit row (the problem it bounds), else "".
+    fraction_29, fraction_20 : float or None
+        gamma_29 and gamma_20 over the upper bounds of the limit rows of the same
+        case and q (None without that limit row or without a certified bound).
     sensitivity_db, observer_db : float or None
         20 log10 |S(j w_d)| and 20 log10 |1 - Q(j w_d)|, w_d = w_c / 10.
     bandwidth : float or None
@@ -174,6 +192,10 @@ class ComparisonRow:
     robustness_norm: float | None = None
     gamma_20: float | None = None
     robust_stability_norm: float | None = None
+    upper_bound: float | None = None
+    limit_of: str = ""
+    fraction_29: float | None = None
+    fraction_20: float | None = None
     sensitivity_db: float | None = None
     observer_db: float | None = None
     bandwidth: float | None = None
@@ -255,14 +277,23 @@ def run_comparison_job(job: ComparisonJob) -> ComparisonRow:
     structure = Structure(n, k, q)
     base = dict(case=job.case, internal_model_order=q, label=job.variant.label,
                 method=job.variant.method, structure=str(structure),
-                requested_structure=str(structure))
+                requested_structure=str(structure),
+                limit_of=("20" if job.variant.closed_loop else "29") if job.variant.limit else "")
     inner = case.inner_loop_problem(q)
     closed = closed_loop_problem_of(job.case, q)
     options = dict(job.variant.options)
     start = time.perf_counter()
+    upper = None
     try:
         problem = closed if job.variant.closed_loop else inner
-        result = design(problem, structure, method=job.variant.method, time_limit=job.time_limit, **options)
+        if job.variant.limit:
+            from .physical_limit import hinf_limit
+
+            limit = hinf_limit(problem, k, q, time_limit=job.time_limit, **options)
+            result, upper = limit.design, (limit.upper if limit.upper_certified else None)
+        else:
+            result = design(problem, structure, method=job.variant.method, time_limit=job.time_limit,
+                            **options)
     except QconvexError as error:
         return ComparisonRow(**base, wall_time=time.perf_counter() - start,
                              status=getattr(getattr(error, "status", None), "value", "error"),
@@ -281,7 +312,7 @@ def run_comparison_job(job: ComparisonJob) -> ComparisonRow:
         **base, order=coefficients.order,
         gamma_29=inner_evaluation.gamma, robustness_norm=inner_evaluation.robustness_norm,
         gamma_20=closed_evaluation.gamma, robust_stability_norm=closed_evaluation.robust_stability_norm,
-        sensitivity_db=attenuation.sensitivity_db, observer_db=attenuation.observer_db,
+        upper_bound=upper, sensitivity_db=attenuation.sensitivity_db, observer_db=attenuation.observer_db,
         bandwidth=coefficients.bandwidth(), sensitivity_peak=inner_evaluation.sensitivity_peak,
         stable_plants=stable, wall_time=result.statistics.wall_time,
         n_solves=result.statistics.n_solves, status=result.statistics.status.value,
@@ -329,6 +360,8 @@ _COLUMNS: tuple[tuple[str, Callable[[ComparisonRow], Any], str, Callable[[Compar
     ("order", _order_cell, "{}", lambda r: None),
     ("gamma (29)", lambda r: r.gamma_29, "{:.5g}", _gamma_29_na),
     ("gamma (20)", lambda r: r.gamma_20, "{:.5g}", _gamma_20_na),
+    ("/limit (29)", lambda r: r.fraction_29, "{:.4f}", lambda r: None),
+    ("/limit (20)", lambda r: r.fraction_20, "{:.4f}", lambda r: None),
     ("‖W_TD Q‖", lambda r: r.robustness_norm, "{:.4f}", lambda r: None),
     ("‖W_T T‖", lambda r: r.robust_stability_norm, "{:.4f}", lambda r: None),
     ("|S(jw_d)| dB", lambda r: r.sensitivity_db, "{:.1f}", lambda r: None),
@@ -440,7 +473,9 @@ class Comparison:
         directory.mkdir(parents=True, exist_ok=True)
         paths = []
         for case, q, rows in self.groups():
-            figure = plot_comparison(case, q, [row for row in rows if row.succeeded], units=units)
+            # the limits' full-order filters are yardsticks, not designs to compare
+            figure = plot_comparison(case, q, [row for row in rows if row.succeeded and not row.limit_of],
+                                     units=units)
             path = directory / f"{case}_q{q}.png"
             figure.savefig(path, dpi=110)
             paths.append(path)
@@ -538,7 +573,30 @@ def compare(
                 stop_pool(pool)
                 raise
             pool.shutdown(wait=True)
-    return Comparison(tuple(rows[index] for index in sorted(rows)))
+    return Comparison(with_fractions([rows[index] for index in sorted(rows)]))
+
+
+def with_fractions(rows: Sequence[ComparisonRow]) -> tuple[ComparisonRow, ...]:
+    """The rows with gamma (29) and gamma (20) as fractions of their case's limits.
+
+    The limit rows of a (case, q) give the certified upper bounds (variants with
+    ``limit=True``: on (29), and on the closed loop (20)); rows of a group without a
+    limit row keep None.
+    """
+    from dataclasses import replace
+
+    bounds: dict[tuple[str, int, str], float] = {}
+    for row in rows:
+        if row.limit_of and row.upper_bound is not None and row.upper_bound > 0:
+            bounds[(row.case, row.internal_model_order, row.limit_of)] = row.upper_bound
+
+    def fraction(gamma: float | None, key: tuple[str, int, str]) -> float | None:
+        bound = bounds.get(key)
+        return None if gamma is None or bound is None else gamma / bound
+
+    return tuple(replace(row, fraction_29=fraction(row.gamma_29, (row.case, row.internal_model_order, "29")),
+                         fraction_20=fraction(row.gamma_20, (row.case, row.internal_model_order, "20")))
+                 for row in rows)
 
 
 def _colors(count: int) -> list:
