@@ -141,3 +141,20 @@ def test_default_derived_weights_satisfy_23_and_27_and_keep_the_route_through_29
     rational = design(problem, structure, "socp", formulation="sufficient", weights=derived,
                       poles=poles)
     assert 0.9 * data.inner_gamma <= rational.inner_gamma <= data.inner_gamma * (1 + 1e-3)
+
+
+def test_the_fitted_weights_of_a_loop_with_resonances_keep_the_route_through_29_tight():
+    """HDD benchmark v2, q = 1: W_TD = W_T / |1 + L| carries the loop's resonances and
+    needs a fit of order 10 (the fits of order 8 kept the route through (29) at
+    0.87-0.89 of the same route on the bound data, below the 0.9 asked of a fit)."""
+    from qconvex.cases import load_case
+
+    case = load_case("hdd_nss_v2")
+    problem = ClosedLoopProblem(case.nominal_plant, case.controller, case.uncertainty_weight,
+                                case.sensitivity_weight(1))
+    derived = problem.derive_weights()
+    assert derived.certified
+    structure = Structure(5, 2, 1)
+    rational = design(problem, structure, "socp", formulation="sufficient", weights=derived)
+    data = design(problem, structure, "socp", formulation="sufficient", weights=dict(kind="data"))
+    assert rational.gamma >= 0.9 * data.gamma

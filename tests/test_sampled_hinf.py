@@ -27,6 +27,7 @@ from qconvex.sampled import (
     sampled_gridded_gamma,
     tustin_weight,
 )
+from qconvex.evaluation import GAMMA_TOLERANCE
 from qconvex.sampled.delta import Z_STRUCTURE_TOLERANCE
 from qconvex.sampled.results import sampled_design_from_dict, sampled_design_to_dict
 from qconvex.sampled.frequency import delta_variable
@@ -108,13 +109,13 @@ def test_orders_of_a_sampled_problem_start_from_the_best_design_below():
     problem = tustin_problem(ts, 0)
     designs = design_orders(problem, [2, 3, 4], 2, 0, time_limit=30)
     gammas = [d.gamma for d in designs]
-    assert all(b >= a * (1 - 1e-8) for a, b in zip(gammas, gammas[1:])), gammas
+    assert all(b >= a * (1 - 10 * GAMMA_TOLERANCE) for a, b in zip(gammas, gammas[1:])), gammas
     assert all(d.delta_filter.is_stable and d.structure.order == n
                for d, n in zip(designs, (2, 3, 4)))
     full = design(problem, Structure(2, 2, 0), method="hinf")
     above = design(problem, Structure(full.delta_filter.order + 1, 2, 0), "socp",
                    extra_starts=[full], time_limit=30)
-    assert above.gamma >= full.gamma * (1 - 1e-8)
+    assert above.gamma >= full.gamma * (1 - 10 * GAMMA_TOLERANCE)
 
 
 def test_reduced_and_raised_hinf_filters_have_the_structure_in_samples():
@@ -127,7 +128,9 @@ def test_reduced_and_raised_hinf_filters_have_the_structure_in_samples():
         assert reduced.delta_filter.has_structure(structure) and reduced.delta_filter.is_stable
         assert np.array_equal(reduced.delta_filter.numerator[:2], reduced.delta_filter.denominator[:2])
         if n > full.delta_filter.order:   # the embedding M z / N z is the full-order filter
-            assert reduced.gamma >= full.gamma * (1 - 1e-9)
+            # the same transfer function, certified on a realisation with one more state:
+            # equal to the evaluator's accuracy (measured 2.9e-9 apart with OpenBLAS Haswell)
+            assert reduced.gamma >= full.gamma * (1 - 10 * GAMMA_TOLERANCE)
 
 
 def test_w_to_delta_descriptor_is_the_same_filter():

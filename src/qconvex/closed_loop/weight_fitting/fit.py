@@ -138,7 +138,11 @@ ORDER_TOLERANCE = 0.005
 
 
 #: With ``order=None``: the highest order the chain tries (besides its base poles).
-DEFAULT_MAX_ORDER = 8
+#: Measured on the HDD benchmark v2, q = 1 (W_TD = W_T / |1 + L| with the loop's
+#: resonances): order 8 kept the SOCP through (29) at 0.87-0.89 of the same route
+#: on the bound data, order 10 at 0.96-0.97.  (Stopping the chain at a plateau of two
+#: steps was tried: it lost the joint's better order-5 fit after a plateau at 4.)
+DEFAULT_MAX_ORDER = 10
 
 
 @dataclass(frozen=True, eq=False)
