@@ -177,7 +177,11 @@ class ConvexRouteOptions(Route):
     trust_radius : float, optional
         r in (0, 1) of the convex-concave trust region |N / N_k - 1| <= r.
     update_tolerance : float, optional
-        Relative gain below which the pole search stops.
+        Relative gain below which the pole search stops (default 1e-4).  Measured at
+        n = k + q + 2 on the built-in cases, q = 0, 1, 2: against 1e-3, gamma 0.9996
+        to 1.11 times as high (the searches from the family starts no longer stop on
+        the slow ridges of hdd_fpw q = 1, hdd_nss_v2 q = 0, or of the joint q = 1
+        under OpenBLAS Sandybridge kernels), in 1.07 times the total time.
     cone_form : {"stacked", "separate"}, optional
         Cone form of (29) on the grid (SOCP and pole search): one second-order cone
         per frequency for the stacked norm, or |W_TD Q| and gamma |W_C (1 - Q)|
@@ -248,7 +252,7 @@ class ConvexRouteOptions(Route):
     pole_starts: int = 3
     pole_radius: float = 0.5
     trust_radius: float = 0.9
-    update_tolerance: float = 1e-3
+    update_tolerance: float = 1e-4
     cone_form: str = "stacked"
     grid: tuple[float, ...] | None = None
     grid_points: int = 1000
