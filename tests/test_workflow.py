@@ -579,6 +579,7 @@ def test_ctrl_c_stops_a_parallel_sweep_at_once_and_the_rerun_resumes(tmp_path):
     _, err = process.communicate(timeout=30)
     assert time.monotonic() - interrupted < 15  # the workers were stopped, not waited for
     assert process.returncode != 0 and "KeyboardInterrupt" in err
+    assert "Exception ignored" not in err, err   # the pool ended cleanly
     assert len(store.read_text().splitlines()) == 2
     rerun = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
                            timeout=120, env={k: v for k, v in os.environ.items() if k != "STUDY_SLOW"})

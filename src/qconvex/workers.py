@@ -125,3 +125,12 @@ def stop_pool(pool: concurrent.futures.ProcessPoolExecutor) -> None:
             process.terminate()
     for process in processes:
         process.join(timeout=STOP_TIMEOUT)
+    # the pool's manager thread closes its wake-up pipe when it sees the workers gone;
+    # the interpreter's exit hook would then write to the closed pipe ("Exception
+    # ignored ... Bad file descriptor" after a Ctrl-C), so the thread is waited for and
+    # forgotten by that hook
+    manager = getattr(pool, "_executor_manager_thread", None)
+    if manager is not None:
+        manager.join(timeout=STOP_TIMEOUT)
+        if not manager.is_alive():
+            getattr(concurrent.futures.process, "_threads_wakeups", {}).pop(manager, None)
