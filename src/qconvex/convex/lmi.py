@@ -172,6 +172,30 @@ def affine_realization(problem: StackedProblem, denominator: ScaledFilter,
     return AffineRealization(zero.a, zero.b, zero.c, zero.d, c, d)
 
 
+def output_rows(system: AffineRealization, gamma: cp.Parameter, y: cp.Variable
+                ) -> tuple[cp.Expression, cp.Expression]:
+    """C(y) and D(y) of the stacked rows [gamma row 0; row 1], affine in y.
+
+    Parameters
+    ----------
+    system : AffineRealization
+        The stacked rows, C = C0 + sum_i y_i C_i and D = D0 + sum_i y_i D_i.
+    gamma : cvxpy.Parameter
+        The weight of the performance row.
+    y : cvxpy.Variable
+        The free numerator coefficients.
+    """
+    nx = system.a.shape[0]
+    p = system.c.shape[0]
+    rows_c, rows_d = [], []
+    for row, scale in ((0, gamma), (1, 1.0)):
+        c_row = system.c0[row] + (y @ system.c[:, row, :] if p else 0)
+        d_row = system.d0[row] + (y @ system.d[:, row, :] if p else 0)
+        rows_c.append(cp.reshape(scale * c_row, (1, nx), order="C"))
+        rows_d.append(cp.reshape(scale * d_row, (1, 1), order="C"))
+    return cp.vstack(rows_c), cp.vstack(rows_d)
+
+
 class LmiProgram:
     """min t s.t. the bounded-real LMI of the module notes, compiled once (gamma a parameter).
 
@@ -192,14 +216,7 @@ class LmiProgram:
         self.y = cp.Variable(p)
         self.t = cp.Variable()
         self.p_matrix = cp.Variable((nx, nx), symmetric=True)
-        rows_c, rows_d = [], []
-        for row, scale in ((0, self.gamma), (1, 1.0)):
-            c_row = system.c0[row] + (self.y @ system.c[:, row, :] if p else 0)
-            d_row = system.d0[row] + (self.y @ system.d[:, row, :] if p else 0)
-            rows_c.append(cp.reshape(scale * c_row, (1, nx), order="C"))
-            rows_d.append(cp.reshape(scale * d_row, (1, 1), order="C"))
-        c = cp.vstack(rows_c)
-        d = cp.vstack(rows_d)
+        c, d = output_rows(system, self.gamma, self.y)
         a, b, P = system.a, system.b, self.p_matrix
         lmi = cp.bmat([
             [a.T @ P + P @ a, P @ b, c.T],

@@ -51,7 +51,7 @@ from __future__ import annotations
 import cvxpy as cp
 import numpy as np
 
-from .lmi import AffineRealization, LmiProgram
+from .lmi import AffineRealization, LmiProgram, output_rows
 from .socp import SolverSettings
 
 __all__ = ["DeltaLmiProgram"]
@@ -101,14 +101,7 @@ class DeltaLmiProgram(LmiProgram):
         self.y = cp.Variable(p)
         self.t = cp.Variable()
         self.p_matrix = cp.Variable((nx, nx), symmetric=True)
-        rows_c, rows_d = [], []
-        for row, scale in ((0, self.gamma), (1, 1.0)):
-            c_row = system.c0[row] + (self.y @ system.c[:, row, :] if p else 0)
-            d_row = system.d0[row] + (self.y @ system.d[:, row, :] if p else 0)
-            rows_c.append(cp.reshape(scale * c_row, (1, nx), order="C"))
-            rows_d.append(cp.reshape(scale * d_row, (1, 1), order="C"))
-        c = cp.vstack(rows_c)
-        d = cp.vstack(rows_d)
+        c, d = output_rows(system, self.gamma, self.y)
         a, b, P, T = system.a, system.b, self.p_matrix, self.step
         lmi = cp.bmat([
             [a.T @ P + P @ a + T * (a.T @ P @ a), P @ b + T * (a.T @ P @ b), c.T],
