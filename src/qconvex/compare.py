@@ -38,7 +38,7 @@ import json
 import math
 import os
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
@@ -583,8 +583,6 @@ def with_fractions(rows: Sequence[ComparisonRow]) -> tuple[ComparisonRow, ...]:
     ``limit=True``: on (29), and on the closed loop (20)); rows of a group without a
     limit row keep None.
     """
-    from dataclasses import replace
-
     bounds: dict[tuple[str, int, str], float] = {}
     for row in rows:
         if row.limit_of and row.upper_bound is not None and row.upper_bound > 0:

@@ -784,17 +784,7 @@ def _relaxed_plant(problem: StackedProblem, setup: SynthesisSetup) -> Generalize
     if robustness.excess < 0 and not biproper_wc:
         return None  # D12 = 0 without an effort row: no certified bound
     relaxed = default_pseudo_plant(excess, plant.pseudo_plant.pole or plant.frequency_scale)
-    control_weights = None
-    if common:
-        corners = problem.characteristic_frequencies()
-        shift = ORIGIN_ZERO_SHIFT * (float(corners[0]) if corners.size else plant.frequency_scale)
-        control_weights = (_shifted_origin_zeros(performance, common, shift),
-                           _shifted_origin_zeros(robustness, common, shift))
-    try:
-        return build_generalized_plant(problem, relaxed, plant.frequency_scale,
-                                       plant.regularisation, 0.0, control_weights)
-    except (InvalidStructureError, ValueError):
-        return None
+    return _plant_without_effort_row(problem, plant, relaxed, performance, robustness, common)
 
 
 def _structural_relaxed_plant(problem: StackedProblem, setup: SynthesisSetup,
@@ -815,6 +805,15 @@ def _structural_relaxed_plant(problem: StackedProblem, setup: SynthesisSetup,
     kp = relaxed.relative_degree
     if robustness.excess < kp and (performance.excess != 0 or kp > 0):
         return None  # D12 = 0 without an effort row: no certified bound
+    return _plant_without_effort_row(problem, plant, relaxed, performance, robustness, common)
+
+
+def _plant_without_effort_row(problem: StackedProblem, plant: GeneralizedPlant, pseudo_plant: object,
+                              performance: RationalWeight, robustness: RationalWeight,
+                              common: int) -> GeneralizedPlant | None:
+    """The generalised plant of the relaxed bound: no control-effort row, the
+    ``common`` zeros at s = 0 of both rows moved to -ORIGIN_ZERO_SHIFT times the
+    lowest corner on the path of u; None when it cannot be built."""
     control_weights = None
     if common:
         corners = problem.characteristic_frequencies()
@@ -822,7 +821,7 @@ def _structural_relaxed_plant(problem: StackedProblem, setup: SynthesisSetup,
         control_weights = (_shifted_origin_zeros(performance, common, shift),
                            _shifted_origin_zeros(robustness, common, shift))
     try:
-        return build_generalized_plant(problem, relaxed, plant.frequency_scale,
+        return build_generalized_plant(problem, pseudo_plant, plant.frequency_scale,
                                        plant.regularisation, 0.0, control_weights)
     except (InvalidStructureError, ValueError):
         return None
