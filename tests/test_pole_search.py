@@ -175,6 +175,24 @@ def test_default_search_reaches_095_of_the_limit_on_the_joint() -> None:
     assert result.bracket.upper == limit.upper
 
 
+def test_a_phase_that_fails_its_verification_keeps_the_fixed_pole_design_at_its_end() -> None:
+    """The joint, Omega(6, 2, 2), one start: its first phase raises the gridded gamma
+    from 4478 to 26158, but the filter at its end has |W_TD Q| = 1.0002 between the
+    grid points (after a re-solve, 1 at infinite frequency).  The certified
+    fixed-pole design at those poles verifies 26055 (measured; 0.853 of the limit),
+    where the search used to give the whole phase up and return the start (0.147)."""
+    from qconvex.cases import load_case
+
+    problem = load_case("two_inertia_joint").inner_loop_problem(2)
+    limit = hinf_limit(problem, 2)
+    result = design(problem, Structure(6, 2, 2), method="socp", pole_starts=1)
+    assert result.gamma >= 0.5 * limit.upper
+    assert result.gamma <= limit.upper
+    again = evaluate(problem, result.coefficients)
+    assert again.gamma == pytest.approx(result.gamma, rel=1e-8)
+    assert result.details.n_pole_updates >= 1
+
+
 def test_default_design_is_deterministic() -> None:
     problem, structure = problem_for(0), Structure(3, 2, 0)
     first = design(problem, structure, method="socp")

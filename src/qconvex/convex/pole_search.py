@@ -55,7 +55,7 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,7 +65,7 @@ from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import Status
 from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
-                          continuous_gamma)
+                          continuous_gamma, design_fixed_poles)
 from .frequency_data import affine_rows, apply_step
 from .direct import ProgramCache, maximise_gamma
 from .gamma_search import GammaSearchSettings
@@ -252,8 +252,19 @@ class _Search:
         return omega[local_minima(ratios, threshold, self.settings.max_added)]
 
     def verify(self, point: _Point) -> _Point | None:
-        """The point with its verified gamma, re-solved while the verification falls short."""
+        """The point with its verified gamma, re-solved while the verification falls short.
+
+        The re-solves add the evaluator's binding frequency to the grid.  When they
+        still fall short, the certified fixed-pole design at the same poles
+        (:func:`.certificate.design_fixed_poles`: fine windows, the limit at infinite
+        frequency) is tried before the point is given up: measured on the two-inertia
+        joint, Omega(6, 2, 2), a phase that had raised the gridded gamma from 4478 to
+        26158 verified 0 (|W_TD Q| = 1.0002 between grid points, then 1 at infinite
+        frequency after the re-solve), and the fixed-pole design at its poles
+        verified 29334 in 7 cone solves.
+        """
         tol = self.settings.certificate_tolerance
+        verified = 0.0
         for _ in range(self.settings.max_refinements):
             coefficients = point.filter.coefficients()
             if self.problem.is_frequency_data:
@@ -266,14 +277,34 @@ class _Search:
                 return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
             extra = np.array([w for w in binding if math.isfinite(w) and w > 0], dtype=float)
             if extra.size == 0 or self.deadline.expired():
-                return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
+                break
             self.omega = np.unique(np.concatenate([self.omega, extra]))
             solved = self.solve(point.parameters, verified,
                                 np.unique(np.concatenate([point.active, extra])))
             if solved is None:
                 return None
             point = solved
-        return point
+        else:
+            coefficients = point.filter.coefficients()
+            verified, _, _ = continuous_gamma(self.problem, coefficients, self.settings.cone_form)
+            if verified >= point.gamma * (1.0 - tol):
+                return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
+        return self._fixed_pole_fallback(point, verified)
+
+    def _fixed_pole_fallback(self, point: _Point, verified: float) -> _Point:
+        """The better of ``point`` (verified below its gridded gamma) and the certified
+        fixed-pole design at its poles."""
+        if self.deadline.expired() or self.problem.is_frequency_data:
+            return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
+        fixed = design_fixed_poles(self.problem, point.filter, replace(self.settings, screen=False),
+                                   self.deadline, active=point.active)
+        self.solves += fixed.n_solves
+        self.iterations += fixed.n_iterations
+        if fixed.coefficients is None or not fixed.verified_gamma > verified:
+            return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
+        self.omega = np.unique(np.concatenate([self.omega, fixed.active_grid]))
+        return _Point(point.parameters, fixed.filter, fixed.gridded_gamma, fixed.active_grid,
+                      fixed.verified_gamma)
 
     def achieved(self, point: _Point, omega: NDArray) -> float:
         """The gamma ``point``'s filter (its numerator fixed) achieves on ``omega``."""
