@@ -64,7 +64,7 @@ __all__ = ["FixedPoleSettings", "FixedPoleResult", "design_fixed_poles", "base_g
 _WINDOW_POINTS = 24
 #: Zoom stages of each window around its best point (each narrows it 11.5-fold).
 _WINDOW_ZOOMS = 3
-#: Relative spacing of the neighbours added with each cut (:func:`_cluster`).
+#: Relative spacing of the neighbours added with each cut (:func:`cluster`).
 _CLUSTER_SPACING = 2e-3
 
 
@@ -215,7 +215,7 @@ def local_minima(values: NDArray[np.float64], threshold: float, limit: int) -> N
     return minima[order][:limit]
 
 
-def _window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
+def window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
                    centres: NDArray[np.int64], cone_form: str) -> tuple[NDArray, NDArray]:
     """Minima of the ratio on fine windows around the given base-grid indices.
 
@@ -246,7 +246,7 @@ def _window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray
     return best_w, best_r
 
 
-def _cluster(frequencies: NDArray[np.float64]) -> NDArray[np.float64]:
+def cluster(frequencies: NDArray[np.float64]) -> NDArray[np.float64]:
     """Each frequency with neighbours at relative distances +-``_CLUSTER_SPACING``.
 
     A cut at a dip of the ratio alone lets the next solve move the dip beside it:
@@ -397,12 +397,12 @@ def design_fixed_poles(
             # there is found without the exact evaluator (not in the last round, which
             # must end with a verified filter)
             centres = local_minima(ratios, np.inf, settings.max_added)
-            window_w, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
-            new = _cluster(window_w[window_r < threshold])
+            window_w, window_r = window_minima(problem, candidate, omega, centres, cone_form)
+            new = cluster(window_w[window_r < threshold])
         if new.size == 0 and certify and not continuous:
             # screening: the last round's windows are checked too, not certified
             centres = local_minima(ratios, np.inf, settings.max_added)
-            _, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
+            _, window_r = window_minima(problem, candidate, omega, centres, cone_form)
             screened = min(float(np.min(ratios)), float(np.min(window_r, initial=np.inf)))
             if best is None or screened > best[0]:
                 best = (screened, gridded, candidate, coefficients)
@@ -420,12 +420,12 @@ def design_fixed_poles(
                 message = search.message
                 break
             centres = local_minima(ratios, np.inf, settings.max_added)
-            window_w, window_r = _window_minima(problem, candidate, omega, centres, cone_form)
+            window_w, window_r = window_minima(problem, candidate, omega, centres, cone_form)
             extra = [w for w in binding if math.isfinite(w) and w > 0]
             if any(math.isinf(w) for w in binding):
                 extra.append(float(omega[-1] * 10.0))
             new = np.concatenate([np.asarray(extra, dtype=float),
-                                  _cluster(window_w[window_r < threshold])])
+                                  cluster(window_w[window_r < threshold])])
         if deadline.expired():
             status, message = Status.TIME_LIMIT, f"time limit of {deadline.time_limit} s reached"
             break

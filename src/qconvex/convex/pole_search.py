@@ -65,7 +65,7 @@ from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import Status
 from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
-                          continuous_gamma, design_fixed_poles)
+                          continuous_gamma, design_fixed_poles, window_minima, cluster)
 from .frequency_data import affine_rows, apply_step
 from .direct import ProgramCache, maximise_gamma
 from .gamma_search import GammaSearchSettings
@@ -96,6 +96,12 @@ EVALUATION_ACCURACY = 0.1
 #: trust-region step rarely gains more than this factor; the search keeps expanding
 #: if it does).
 MODEL_EXPANSION = 1.5
+#: Re-solves of one verification that falls short of the gridded gamma (each adds
+#: the frequencies where the filter falls short): see :meth:`_Search.verify`.
+VERIFY_RESOLVES = 4
+#: A verification still short of the gridded gamma by more than this (relative)
+#: after its re-solves asks for the certified fixed-pole design at the same poles.
+FALLBACK_SHORTFALL = 1e-2
 #: Known frequencies kept in a solve: admissible gamma within this factor of the
 #: current gamma (the others are brought back by the cutting planes if they bind).
 NEAR_ACTIVE_FACTOR = 2.0
@@ -251,57 +257,81 @@ class _Search:
         ratios = self._ratios(candidate, omega)
         return omega[local_minima(ratios, threshold, self.settings.max_added)]
 
-    def verify(self, point: _Point) -> _Point | None:
+    def verify(self, point: _Point) -> _Point:
         """The point with its verified gamma, re-solved while the verification falls short.
 
-        The re-solves add the evaluator's binding frequency to the grid.  When they
-        still fall short, the certified fixed-pole design at the same poles
+        Each re-solve adds the frequencies of :meth:`_cuts`; at most
+        ``VERIFY_RESOLVES`` of them, and the best verified of the solutions is kept.
+        A shortfall that remains larger than ``FALLBACK_SHORTFALL`` is a peak the grid
+        missed, and the certified fixed-pole design at the same poles
         (:func:`.certificate.design_fixed_poles`: fine windows, the limit at infinite
         frequency) is tried before the point is given up: measured on the two-inertia
         joint, Omega(6, 2, 2), a phase that had raised the gridded gamma from 4478 to
         26158 verified 0 (|W_TD Q| = 1.0002 between grid points, then 1 at infinite
         frequency after the re-solve), and the fixed-pole design at its poles
-        verified 29334 in 7 cone solves.
+        verified 26055.  A smaller shortfall is the flat band of an active constraint,
+        where each cut moves the dip beside it (measured on the rotary link,
+        Omega(6, 2, 2): a shortfall of 1.3e-3 over 13-37 rad/s, 30 re-solves of one
+        verification, 4.6 s of a 4.9 s design); more cuts gain at most the shortfall.
         """
         tol = self.settings.certificate_tolerance
-        verified = 0.0
-        for _ in range(self.settings.max_refinements):
-            coefficients = point.filter.coefficients()
+        best: _Point | None = None
+        for resolves in range(VERIFY_RESOLVES + 1):
             if self.problem.is_frequency_data:
                 omega = base_grid(self.problem, self.settings, point.filter.poles())
                 verified, binding = float(np.min(self._ratios(point.filter, omega))), []
             else:
-                verified, binding, _ = continuous_gamma(self.problem, coefficients,
+                verified, binding, _ = continuous_gamma(self.problem, point.filter.coefficients(),
                                                         self.settings.cone_form)
+            checked = _Point(point.parameters, point.filter, point.gamma, point.active, verified)
+            if best is None or checked.verified > best.verified:
+                best = checked
             if verified >= point.gamma * (1.0 - tol) or self.problem.is_frequency_data:
-                return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
-            extra = np.array([w for w in binding if math.isfinite(w) and w > 0], dtype=float)
-            if extra.size == 0 or self.deadline.expired():
+                return best
+            extra = self._cuts(point, binding)
+            if resolves == VERIFY_RESOLVES or extra.size == 0 or self.deadline.expired():
                 break
             self.omega = np.unique(np.concatenate([self.omega, extra]))
             solved = self.solve(point.parameters, verified,
                                 np.unique(np.concatenate([point.active, extra])))
             if solved is None:
-                return None
+                break
             point = solved
-        else:
-            coefficients = point.filter.coefficients()
-            verified, _, _ = continuous_gamma(self.problem, coefficients, self.settings.cone_form)
-            if verified >= point.gamma * (1.0 - tol):
-                return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
-        return self._fixed_pole_fallback(point, verified)
+        if best.verified >= best.gamma * (1.0 - FALLBACK_SHORTFALL):
+            return best
+        return self._fixed_pole_fallback(best)
 
-    def _fixed_pole_fallback(self, point: _Point, verified: float) -> _Point:
+    def _cuts(self, point: _Point, binding: list[float]) -> NDArray:
+        """Frequencies to add after a verification fell short, as the fixed-pole design
+        adds them: the binding frequency (a decade beyond the base grid for the limit at
+        infinite frequency) and the minima of the fine windows around the base grid's
+        minima that fall below the gridded gamma, each with close neighbours.  Measured
+        on the rotary link, Omega(6, 2, 2): one binding frequency per re-solve took 30
+        re-solves of a verification (the dip moved beside each cut), 4.6 s of a 4.9 s
+        design.
+        """
+        grid = base_grid(self.problem, self.settings, point.filter.poles())
+        cone_form = self.settings.cone_form
+        threshold = point.gamma * (1.0 - self.settings.certificate_tolerance)
+        centres = local_minima(self._ratios(point.filter, grid), np.inf, self.settings.max_added)
+        window_w, window_r = window_minima(self.problem, point.filter, grid, centres, cone_form)
+        exact = [w for w in binding if math.isfinite(w) and w > 0]
+        if any(math.isinf(w) for w in binding):
+            exact.append(float(grid[-1] * 10.0))
+        return np.concatenate([cluster(np.asarray(exact, dtype=float)),
+                               cluster(window_w[window_r < threshold])])
+
+    def _fixed_pole_fallback(self, point: _Point) -> _Point:
         """The better of ``point`` (verified below its gridded gamma) and the certified
         fixed-pole design at its poles."""
         if self.deadline.expired() or self.problem.is_frequency_data:
-            return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
+            return point
         fixed = design_fixed_poles(self.problem, point.filter, replace(self.settings, screen=False),
                                    self.deadline, active=point.active)
         self.solves += fixed.n_solves
         self.iterations += fixed.n_iterations
-        if fixed.coefficients is None or not fixed.verified_gamma > verified:
-            return _Point(point.parameters, point.filter, point.gamma, point.active, verified)
+        if fixed.coefficients is None or not fixed.verified_gamma > point.verified:
+            return point
         self.omega = np.unique(np.concatenate([self.omega, fixed.active_grid]))
         return _Point(point.parameters, fixed.filter, fixed.gridded_gamma, fixed.active_grid,
                       fixed.verified_gamma)
