@@ -507,3 +507,25 @@ def test_property_evaluate_is_certified_against_a_dense_grid(oracle, case) -> No
     assume(dense.robustness_peak < 1.0)
     assert result.gamma <= dense.gamma * (1 + 1e-10)
     assert result.gamma >= dense.gamma * (1 - 1e-6)
+
+
+def test_the_bracket_closes_where_the_robustness_row_nearly_binds():
+    """A fixed-pole SOCP filter of HDD v2, Omega(5, 2, 1), with ||W_TD Q|| = 0.9999996:
+    the chord from f(0) = ||W_TD Q||^2 is weak there (its lower end lies about
+    (f(u) - 1) / (1 - f(0)) below u), and the Newton steps from the performance peak
+    used to stop with a bracket 2.8e-4 wide.  Started from the refined pointwise
+    bound, with one probe below it, the bracket closes to the tolerance; its lower end
+    is checked against a dense grid around the binding frequency (an upper bound that
+    the smooth minimum makes accurate to about 1e-10)."""
+    from qconvex import design
+    from qconvex.cases import load_case
+
+    problem = load_case("hdd_nss_v2").inner_loop_problem(1)
+    result = design(problem, Structure(5, 2, 1), method="socp", poles="binomial")
+    evaluation = evaluate(problem, result.coefficients)
+    assert evaluation.robustness_norm > 0.9999
+    assert evaluation.gamma_upper - evaluation.gamma <= 2 * GAMMA_TOLERANCE * evaluation.gamma_upper
+    w = evaluation.binding_frequency
+    omega = np.sort(np.concatenate([np.logspace(-2, 7, 20001), w * np.logspace(-0.01, 0.01, 20001)]))
+    dense = gridded_gamma(problem, result.coefficients, omega)
+    assert dense * (1 - 1e-8) <= evaluation.gamma <= dense * (1 + 1e-10)

@@ -104,7 +104,9 @@ def test_regularisation_far_below_the_filter_is_resolved(oracle):
 
 
 def test_a_norm_contradicted_by_an_exact_value_is_an_error(monkeypatch):
-    # the safety net: a stacked norm 1 % too low must not become a certified gamma
+    # the safety net: a stacked norm 1 % too low must not become a certified gamma (it
+    # is below the gains the stacked rows attain at the sampled frequencies, or it
+    # would certify a gamma above their pointwise bound)
     problem = InnerLoopProblem(integral_weight(0, 1.0), makeweight(0.01, 100.0, 4.0))
     q_filter = classical_filter("butterworth", Structure(2, 2, 0), 60.0)  # binds at 37.9 rad/s
 
@@ -114,7 +116,8 @@ def test_a_norm_contradicted_by_an_exact_value_is_an_error(monkeypatch):
             else result
 
     monkeypatch.setattr(evaluation_module, "hinf_norm", low_stacked_norm)
-    with pytest.raises(SolverError, match=r"inconsistent: the certified gamma .* exceeds"):
+    with pytest.raises(SolverError, match=r"inconsistent: (the certified gamma .* exceeds|the "
+                                          r"stacked rows .* above their computed norm)"):
         evaluate(problem, q_filter)
 
 

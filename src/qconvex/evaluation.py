@@ -91,6 +91,12 @@ GAMMA_TOLERANCE = 1e-8
 BRACKET_NOTE_THRESHOLD = 1e-6
 #: Newton/secant steps allowed in :func:`evaluate` before it reports the bracket.
 MAX_GAMMA_ITERATIONS = 60
+#: A Newton step that lowers the upper bound on u* by less than this fraction of the
+#: tolerance ends the Newton steps: near u* the peaks repeat (measured: four norms for
+#: gains of 1e-15 on the two-inertia joint, Omega(7, 2, 2)).
+NEWTON_PROGRESS = 0.1
+#: Safety factor of the last probe below the upper bound (see :func:`_gamma_bracket`).
+PROBE_SAFETY = 2.0
 #: Log-spaced exact samples per decade of the cross-check (:func:`_cross_check`).
 CROSS_CHECK_SAMPLES_PER_DECADE = 10
 #: Relative slack of the cross-check: the norms are accurate to 1e-10, the pointwise
@@ -106,6 +112,10 @@ CROSS_CHECK_BASIN_POINTS = 48
 #: Zoom stages around the best fine sample (each narrows the interval 23-fold).
 CROSS_CHECK_ZOOMS = 3
 
+
+#: What the errors of an inconsistent evaluation advise.
+_UNVERIFIABLE_REMEDY = ("try other poles (distinct rather than repeated, a narrower spread) or "
+                        "weights with fewer decades between their corners")
 
 #: The evaluators of the problem types that are not a StackedProblem, by type.
 _EVALUATORS: dict[type, Evaluator] = {}
@@ -504,12 +514,15 @@ def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: floa
                      f"satisfies {problem.EQUATION}"),
             **common,
         )
+    samples = _pointwise_samples(problem, coefficients, poles)
+    bound = None if samples is None else _refined_grid_gamma(problem, coefficients, *samples)
     lower, upper, binding = _gamma_bracket(
         problem, coefficients, performance_row, robustness_row, w0,
         performance.value, performance.peak_frequency, robustness.value,
-        tolerance, max_iterations,
+        tolerance, max_iterations, bound, samples,
     )
-    _cross_check(problem, coefficients, poles, robustness.value, performance.value, lower)
+    if samples is not None:
+        _cross_check(problem, poles, samples, bound, robustness.value, performance.value, lower)
     # gamma is the certified lower end; a bracket narrower than the printed digits
     # (the chords stop at the norm's accuracy) is no news for the reader
     message = "" if upper - lower <= max(tolerance, BRACKET_NOTE_THRESHOLD) * upper else (
@@ -523,24 +536,17 @@ def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: floa
     )
 
 
-def _cross_check(problem: StackedProblem, coefficients: FilterCoefficients,
-                 poles: NDArray[np.complex128], robustness: float, performance: float,
-                 gamma: float) -> None:
-    """Raise SolverError if the Hamiltonian figures contradict exact pointwise values.
-
-    The rows are evaluated exactly (:func:`stacked_responses`) at 0, at every weight
-    corner and filter pole magnitude and on a log grid a decade beyond them.  A norm
-    below a value its row attains, or a certified gamma above the pointwise gamma of
-    (29) at one frequency (which bounds the true gamma from above), can only come from
-    a failed norm computation on an ill-conditioned realisation; it is an error, never
-    a reported figure (no unverified claims).  Measured cost: 1.0 ms of a
-    25 ms evaluation (two-inertia joint, n = 6, machine under load): 4 %.
-    """
+def _pointwise_samples(problem: StackedProblem, coefficients: FilterCoefficients,
+                       poles: NDArray[np.complex128]
+                       ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
+    """(omega, |A|, |B|): the rows evaluated exactly (:func:`stacked_responses`) at 0,
+    at every weight corner and filter pole magnitude and on a log grid a decade
+    beyond them; None when there is nothing finite to sample."""
     corners = [weight.corner_frequencies for weight in problem._weights()]
     marks = np.concatenate(corners + [np.abs(poles)])
     marks = marks[np.isfinite(marks) & (marks > 0.0)]
     if marks.size == 0:
-        return
+        return None
     low, high = math.log10(marks.min()) - 1.0, math.log10(marks.max()) + 1.0
     grid = np.logspace(low, high, int(CROSS_CHECK_SAMPLES_PER_DECADE * (high - low)) + 2)
     omega = np.unique(np.concatenate([[0.0], marks, grid]))
@@ -548,9 +554,26 @@ def _cross_check(problem: StackedProblem, coefficients: FilterCoefficients,
         rows = stacked_responses(problem, coefficients, omega)
     a, b = np.abs(rows[0]), np.abs(rows[1])
     keep = np.isfinite(a) & np.isfinite(b)
-    omega, a, b = omega[keep], a[keep], b[keep]
-    if omega.size == 0:
-        return
+    if not np.any(keep):
+        return None
+    return omega[keep], a[keep], b[keep]
+
+
+def _cross_check(problem: StackedProblem, poles: NDArray[np.complex128],
+                 samples: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+                 bound: tuple[float, float], robustness: float, performance: float,
+                 gamma: float) -> None:
+    """Raise SolverError if the Hamiltonian figures contradict exact pointwise values.
+
+    ``samples`` are the rows at the frequencies of :func:`_pointwise_samples`, and
+    ``bound`` the smallest pointwise gamma of (29) near them
+    (:func:`_refined_grid_gamma`, which bounds the true gamma from above).  A norm
+    below a value its row attains, or a certified gamma above that bound, can only
+    come from a failed norm computation on an ill-conditioned realisation; it is an
+    error, never a reported figure (no unverified claims).  Measured cost: 1.0 ms of
+    a 25 ms evaluation (two-inertia joint, n = 6, machine under load): 4 %.
+    """
+    omega, a, b = samples
     contradictions = []
     for label, values, norm in ((problem.ROW_LABELS[1], b, robustness),
                                 (problem.ROW_LABELS[0], a, performance)):
@@ -558,19 +581,17 @@ def _cross_check(problem: StackedProblem, coefficients: FilterCoefficients,
         if values[index] > norm * (1.0 + CROSS_CHECK_SLACK):
             contradictions.append(f"|{label}| = {values[index]:.10g} at {omega[index]:.6g} rad/s "
                                   f"exceeds its computed norm {norm:.10g}")
-    if gamma > 0.0:
-        bound, where = _refined_grid_gamma(problem, coefficients, omega, a, b)
-        if gamma > bound * (1.0 + CROSS_CHECK_SLACK):
-            contradictions.append(f"the certified gamma {gamma:.10g} exceeds {bound:.10g}, the "
-                                  f"gamma of {problem.EQUATION} at {where:.6g} rad/s")
+    value, where = bound
+    if gamma > 0.0 and gamma > value * (1.0 + CROSS_CHECK_SLACK):
+        contradictions.append(f"the certified gamma {gamma:.10g} exceeds {value:.10g}, the "
+                              f"gamma of {problem.EQUATION} at {where:.6g} rad/s")
     if contradictions:
         spread = np.abs(poles)
         raise SolverError(
             "the evaluation is inconsistent: " + "; ".join(contradictions)
             + f"; the norm computation failed on an ill-conditioned realisation (filter poles "
             f"from {spread.min():.3g} to {spread.max():.3g} rad/s): this filter cannot be "
-            "verified in double precision; try other poles (distinct rather than repeated, "
-            "a narrower spread) or weights with fewer decades between their corners"
+            f"verified in double precision; {_UNVERIFIABLE_REMEDY}"
         )
 
 
@@ -720,8 +741,24 @@ def _gamma_bracket(
     robustness_norm: float,
     tolerance: float,
     max_iterations: int,
+    pointwise: tuple[float, float] | None = None,
+    samples: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None = None,
 ) -> tuple[float, float, float]:
     """Bracket u* = gamma*^2 by Newton steps from above and chords from below.
+
+    ``pointwise`` = (gamma, frequency in rad/s): a pointwise value of the gamma of
+    (29) (:func:`_refined_grid_gamma`), an upper bound on gamma* from which the
+    Newton steps start: near u* the first chord closes the bracket (measured on the
+    two-inertia joint, n = 6: one stacked norm per evaluation instead of four).  When
+    ||B|| is close to 1 the chord is weak (its lower end lies about
+    (f(u) - 1) / (1 - f(0)) below u); after the Newton steps, one probe just below
+    the upper bound, where f(u) <= 1 is predicted from the slope of f at the
+    binding frequency, raises the lower end (and closes the bracket when the norm's
+    accuracy allows it).
+    ``samples`` = (omega, |A|, |B|) of :func:`_pointwise_samples`: every stacked norm
+    is checked against the gains it attains there (a norm below one of them is a
+    failed norm computation, :class:`SolverError`): started at the pointwise bound, a
+    norm too low would otherwise certify the bound itself.
 
     Returns (gamma_lower, gamma_upper, binding frequency in rad/s).
     """
@@ -731,27 +768,61 @@ def _gamma_bracket(
     u_upper = (1.0 - b**2) / performance_norm**2
     u_lower = 0.0
     binding = performance_peak_scaled
+    if pointwise is not None and 0.0 < pointwise[0] and pointwise[0] ** 2 <= u_upper:
+        u_upper, binding = pointwise[0] ** 2, pointwise[1] / w0
     # AB13DD's norm is accurate to a relative NORM_TOLERANCE; inflate f(u) by that
     # much before using it in the (certified) chord bound.
     inflate = (1.0 + 2.0 * NORM_TOLERANCE) ** 2
+    probed = False
+    u = u_upper
     for _ in range(max_iterations):
-        stacked = stack_outputs([performance_row.scale_outputs([math.sqrt(u_upper)]), robustness_row])
+        stacked = stack_outputs([performance_row.scale_outputs([math.sqrt(u)]), robustness_row])
         result = hinf_norm(stacked)
+        if samples is not None:
+            _check_stacked_norm(problem, u, result.value, samples)
         f = result.value**2 * inflate
         if f <= 1.0:
-            u_lower = u_upper
+            u_lower = max(u_lower, u)
         else:
-            u_lower = max(u_lower, u_upper * (1.0 - f0) / (f - f0))
-        if u_upper - u_lower <= 2.0 * tolerance * u_upper:
+            u_lower = max(u_lower, u * (1.0 - f0) / (f - f0))
+        if u_upper - u_lower <= 2.0 * tolerance * u_upper or probed:
             break
         a, b = _row_values(problem, coefficients, performance_row, robustness_row, w0,
                            result.peak_frequency)
         candidate = (1.0 - b**2) / a**2 if a > 0 else math.inf
-        if not candidate < u_upper:
-            break  # the peak frequency gave no better upper bound: report the bracket
-        u_upper = candidate
-        binding = result.peak_frequency
+        if candidate < u_upper * (1.0 - NEWTON_PROGRESS * tolerance):
+            u = u_upper = candidate
+            binding = result.peak_frequency
+            continue
+        u_upper = min(u_upper, candidate)
+        # Newton has converged and the chord is weak (1 - f0 small): one probe at
+        # u_upper (1 - eps), eps chosen from the local slope 1 - |B|^2 of f at the
+        # binding frequency so that f(u) <= 1 holds there, when that lower end would
+        # be higher than the chord's; then the bracket is reported
+        slope = 1.0 - b**2
+        eps = PROBE_SAFETY * (f - 1.0) / slope if slope > 0.0 else math.inf
+        if not (0.0 < eps < 1.0 and u_upper * (1.0 - eps) > u_lower):
+            break
+        u, probed = u_upper * (1.0 - eps), True
     return math.sqrt(u_lower), math.sqrt(u_upper), binding * w0
+
+
+def _check_stacked_norm(problem: StackedProblem, u: float, value: float,
+                        samples: tuple[NDArray[np.float64], NDArray[np.float64],
+                                       NDArray[np.float64]]) -> None:
+    """Raise SolverError if ||[sqrt(u) A; B]||_inf = ``value`` is below a gain that
+    the stacked rows attain at a sampled frequency (see :func:`_gamma_bracket`)."""
+    omega, a, b = samples
+    gains = np.sqrt(u * a**2 + b**2)
+    index = int(np.argmax(gains))
+    if gains[index] > value * (1.0 + CROSS_CHECK_SLACK):
+        raise SolverError(
+            f"the evaluation is inconsistent: the stacked rows of {problem.EQUATION} at "
+            f"gamma = {math.sqrt(u):.10g} reach {gains[index]:.10g} at {omega[index]:.6g} "
+            f"rad/s, above their computed norm {value:.10g}; the norm computation failed "
+            "on an ill-conditioned realisation: this filter cannot be verified in double "
+            f"precision; {_UNVERIFIABLE_REMEDY}"
+        )
 
 
 def _evaluate_on_data(

@@ -12,6 +12,7 @@ import pytest
 
 from qconvex import (InnerLoopProblem, Structure, design, evaluate, integral_weight, makeweight,
                      stacked_responses)
+from qconvex.evaluation import GAMMA_TOLERANCE
 from qconvex.errors import InfeasibleError, TimeLimitError
 from qconvex.families import classical_filter
 from qconvex.qfilter import FilterCoefficients
@@ -246,7 +247,9 @@ def test_fixed_poles_without_free_coefficients_are_evaluated_not_solved():
     feasible = InnerLoopProblem(integral_weight(1, 1.0), makeweight(0.01, 100.0, 4.0))
     result = design(feasible, Structure(3, 2, 1), "socp", poles="binomial", bandwidth=30.0)
     exact = evaluate(feasible, classical_filter("binomial", Structure(3, 2, 1), 30.0))
-    assert result.gamma == pytest.approx(exact.gamma, rel=1e-9)
+    # two evaluations of one filter (its coefficients assembled two ways) agree to the
+    # evaluator's bracket width
+    assert result.gamma == pytest.approx(exact.gamma, rel=GAMMA_TOLERANCE)
 
 
 def test_bandwidth_search_looks_below_its_band_when_nothing_there_is_feasible():
