@@ -299,8 +299,9 @@ def test_the_direct_route_is_never_below_the_route_through_29_at_the_same_struct
 
 
 def test_the_start_from_the_route_through_29_shares_the_time_limit(problem, monkeypatch):
-    """One time limit for the (29) design that gives the start and the direct search:
-    the direct route gets what the first design left."""
+    """One time limit for the designs that give starts and the direct search: the
+    (29) design (at most half the limit), the H-infinity design of (20) reduced to n
+    (at most a quarter), then the direct route with what they left."""
     import qconvex.closed_loop.design as closed_loop_design
     from qconvex import pipeline
 
@@ -313,7 +314,8 @@ def test_the_start_from_the_route_through_29_shares_the_time_limit(problem, monk
 
     monkeypatch.setattr(pipeline, "run_route", recording)
     result = closed_loop_design.design_closed_loop(problem, Structure(5, 2, 1), "socp", time_limit=30.0)
-    # run_route ran twice: the (29) design (at most half the limit), then (20) with the rest
-    assert len(limits) == 2 and limits[0] <= 15.0
+    # run_route ran three times: the (29) design, the reduced H-infinity design of (20),
+    # then (20) with the rest
+    assert len(limits) == 3 and limits[0] <= 15.0 and limits[1] <= 7.5
     spent = result.statistics.wall_time
-    assert 30.0 - spent - 1e-9 <= limits[1] < 30.0
+    assert 30.0 - spent - 1e-9 <= limits[2] < 30.0

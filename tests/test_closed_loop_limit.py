@@ -82,6 +82,24 @@ def test_the_limit_of_20_bounds_every_route(loop):
     assert routes["socp direct"].gamma >= routes["socp (29), data"].gamma * (1 - 1e-6)
 
 
+def test_the_direct_socp_is_not_below_the_reduced_hinf_design_of_20():
+    """A rigid body 1/(0.01 s^2) under a filtered PD loop, q = 2, Omega(6, 2, 2): the
+    H-infinity design of (20) reduced to n (balanced and Butterworth pole sets with a
+    refitted numerator) verified 0.71 of the limit of (20), while the pole search from
+    its slow poles, the families and the (29) route's filter ended at 0.44 (measured).
+    Started also from the reduced filter, the direct design is at least as good (it
+    reached 0.87)."""
+    problem = ClosedLoopProblem(1 / (0.01 * s**2), 1.0 + 0.14 * s / (s / 500 + 1),
+                                makeweight(0.05, 200.0, 3.0, order=1), integral_weight(2, 2.0))
+    structure = Structure(6, 2, 2)
+    limit = hinf_limit(problem, 2, 2)
+    reduced = design(problem, structure, "hinf", formulation="direct", reduce_order=True)
+    direct = design(problem, structure, "socp")
+    assert direct.gamma >= reduced.gamma * (1 - 1e-6)
+    assert direct.gamma >= 0.6 * limit.upper
+    assert direct.gamma <= limit.upper
+
+
 def test_the_direct_hinf_design_at_a_given_order(loop):
     problem, q, limit = loop
     n = 2 + q + 2

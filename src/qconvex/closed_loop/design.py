@@ -52,9 +52,11 @@ design is then verified again, with the internal stability of the loop with DOB.
 
 The pole search of (20) starts where the other routes end: from the poles of the
 full-order H-infinity design of (20) (reduced to n below its order; its certified
-bound is the search's upper bound and early stop), from the families' bandwidth
-search, and (``sufficient_start``) from the filter of the paper's route at the same
-structure, embedded exactly.  The search is local, and on loops nobody tuned for
+bound is the search's upper bound and early stop), from that design reduced to n by
+the H-infinity route's own order reduction (a refitted numerator on balanced and
+Butterworth pole sets), from the families' bandwidth search, and
+(``sufficient_start``) from the filter of the paper's route at the same structure,
+embedded exactly.  The search is local, and on loops nobody tuned for
 these starts land in different optima (measured on a DC motor loop at Omega(7, 2,
 1): 1.00e4 from the search's own starts, 1.09e4 with the (29) route's filter).
 For a gamma that never decreases with n, design the orders in turn with
@@ -241,7 +243,9 @@ def design_closed_loop(
     **options
         The route's options (as for (29); the direct route needs the SOCP's
         ``cone_form="stacked"``, which is (20) itself).  The direct route with the
-        default pole search also takes ``sufficient_start`` (default True there):
+        default pole search (and ``hinf_start``) also starts from the H-infinity
+        design of (20) reduced to the structure (a quarter of the time limit), and
+        takes ``sufficient_start`` (default True there):
         the pole search of (20) starts also from the filter of the paper's route
         (the same method on (29) with bound-data weights, half the time limit), so
         the direct design is never below the sufficient route's at the same
@@ -333,16 +337,19 @@ def _design_direct(problem: ClosedLoopProblem, structure: Structure, method: str
             f"filter; method {method!r} with these options does not search poles (give "
             "poles=None and no denominator, or leave sufficient_start unset)")
     start_time = time.perf_counter()
-    if sufficient_start:
-        start = _sufficient_route_start(problem, structure, method, route)
-        if start is not None:
-            route = replace(route, extra_starts=tuple(route.extra_starts) + (start,))
+    reduced_start = searches and getattr(route, "hinf_start", False)
+    if sufficient_start or reduced_start:
+        starts = [_sufficient_route_start(problem, structure, method, route)
+                  if sufficient_start else None,
+                  _reduced_hinf_start(problem, structure, route) if reduced_start else None]
+        route = replace(route, extra_starts=tuple(route.extra_starts)
+                        + tuple(start for start in starts if start is not None))
         limit = getattr(route, "time_limit", None)
-        if limit is not None:   # one time limit for both designs (a tenth at least for this one)
+        if limit is not None:   # one time limit for all designs (a tenth at least for this one)
             elapsed = time.perf_counter() - start_time
             route = replace(route, time_limit=max(limit - elapsed, 0.1 * limit))
     outcome, statistics = pipeline.run_route(route, problem.rows, structure)
-    if sufficient_start:
+    if sufficient_start or reduced_start:
         statistics = replace(statistics, wall_time=time.perf_counter() - start_time)
     evaluation = evaluate_closed_loop(problem, outcome.filter)
     if not evaluation.feasible:
@@ -387,6 +394,32 @@ def _sufficient_route_start(problem: ClosedLoopProblem, structure: Structure, me
     except QconvexError:
         return None
     return inner.coefficients
+
+
+def _reduced_hinf_start(problem: ClosedLoopProblem, structure: Structure,
+                        route: object) -> FilterCoefficients | None:
+    """The H-infinity design of (20) reduced to the structure, a start of the direct search.
+
+    The full-order synthesis of (20) brought to order n by the H-infinity route's own
+    reduction (balanced truncation and Butterworth bases with a pole-scale scan and a
+    refitted numerator, :func:`qconvex.hinf.reduction.reduce_filter`), not only its
+    slow poles (the search's own "hinf start"): measured on the rigid body under a PD
+    loop, Omega(6, 2, 2), the reduced filter verified 0.71 of the limit of (20) and
+    the search from its other starts ended at 0.44.  A quarter of the route's time
+    limit; None when the structure is at or above the synthesis' order or the design
+    fails.
+    """
+    limit = getattr(route, "time_limit", None)
+    try:
+        reduced = pipeline.design(problem, structure, "hinf", formulation="direct",
+                                  reduce_order=True,
+                                  time_limit=None if limit is None else 0.25 * limit)
+    except QconvexError:
+        return None
+    details = reduced.details
+    if getattr(details, "full_order", structure.order) <= structure.order or not reduced.gamma > 0.0:
+        return None
+    return reduced.coefficients
 
 
 def _design_sufficient(problem: ClosedLoopProblem, structure: Structure, method: str,
