@@ -196,19 +196,19 @@ def test_a_phase_that_fails_its_verification_keeps_the_fixed_pole_design_at_its_
 def test_a_verification_short_on_a_flat_band_is_bounded_in_re_solves() -> None:
     """The rotary link, Omega(6, 2, 2): the filter at the end of the search falls
     1.3e-3 short of its gridded gamma over a flat band (13-37 rad/s) where each cut
-    moves the dip beside it.  The verification keeps its best filter after a bounded
-    number of re-solves (measured: 22 cone solves in the whole design, 123 when every
+    moves the dip beside it.  The verification keeps its best filter once re-solves
+    stop raising it (measured: 22 cone solves in the whole design, 123 when every
     re-solve added one frequency until max_refinements), at the same verified gamma,
     which the limit bounds and a second evaluation reproduces."""
     from qconvex.cases import load_case
-    from qconvex.convex.pole_search import VERIFY_RESOLVES
+    from qconvex.convex.pole_search import VERIFY_STALL
 
     problem = load_case("rotary_flexible_link").inner_loop_problem(2)
     limit = hinf_limit(problem, 2)
     result = design(problem, Structure(6, 2, 2), method="socp")
     assert 0.999 * limit.upper <= result.gamma <= limit.upper
     assert evaluate(problem, result.coefficients).gamma == pytest.approx(result.gamma, rel=1e-8)
-    assert result.statistics.n_solves <= 30 + 2 * VERIFY_RESOLVES
+    assert result.statistics.n_solves <= 30 + 2 * VERIFY_STALL
 
 
 def test_default_design_is_deterministic() -> None:

@@ -96,9 +96,11 @@ EVALUATION_ACCURACY = 0.1
 #: trust-region step rarely gains more than this factor; the search keeps expanding
 #: if it does).
 MODEL_EXPANSION = 1.5
-#: Re-solves of one verification that falls short of the gridded gamma (each adds
-#: the frequencies where the filter falls short): see :meth:`_Search.verify`.
-VERIFY_RESOLVES = 4
+#: A verification that falls short of the gridded gamma re-solves (each time with
+#: the frequencies where the filter falls short) until this many re-solves in a row
+#: have not raised its best verified gamma, at most ``max_refinements`` times: see
+#: :meth:`_Search.verify`.
+VERIFY_STALL = 2
 #: A verification still short of the gridded gamma by more than this (relative)
 #: after its re-solves asks for the certified fixed-pole design at the same poles.
 FALLBACK_SHORTFALL = 1e-2
@@ -260,8 +262,9 @@ class _Search:
     def verify(self, point: _Point) -> _Point:
         """The point with its verified gamma, re-solved while the verification falls short.
 
-        Each re-solve adds the frequencies of :meth:`_cuts`; at most
-        ``VERIFY_RESOLVES`` of them, and the best verified of the solutions is kept.
+        Each re-solve adds the frequencies of :meth:`_cuts`, until ``VERIFY_STALL``
+        re-solves in a row have not raised the best verified gamma (at most
+        ``max_refinements``), and the best verified of the solutions is kept.
         A shortfall that remains larger than ``FALLBACK_SHORTFALL`` is a peak the grid
         missed, and the certified fixed-pole design at the same poles
         (:func:`.certificate.design_fixed_poles`: fine windows, the limit at infinite
@@ -272,11 +275,14 @@ class _Search:
         verified 26055.  A smaller shortfall is the flat band of an active constraint,
         where each cut moves the dip beside it (measured on the rotary link,
         Omega(6, 2, 2): a shortfall of 1.3e-3 over 13-37 rad/s, 30 re-solves of one
-        verification, 4.6 s of a 4.9 s design); more cuts gain at most the shortfall.
+        verification, 4.6 s of a 4.9 s design, none of them above the first); more
+        cuts gain at most the shortfall.  Elsewhere the re-solves do raise it (the
+        joint, Omega(5, 2, 2): four re-solves left the design 0.17 % lower).
         """
         tol = self.settings.certificate_tolerance
         best: _Point | None = None
-        for resolves in range(VERIFY_RESOLVES + 1):
+        stalled = 0
+        for resolves in range(self.settings.max_refinements + 1):
             if self.problem.is_frequency_data:
                 omega = base_grid(self.problem, self.settings, point.filter.poles())
                 verified, binding = float(np.min(self._ratios(point.filter, omega))), []
@@ -285,11 +291,14 @@ class _Search:
                                                         self.settings.cone_form)
             checked = _Point(point.parameters, point.filter, point.gamma, point.active, verified)
             if best is None or checked.verified > best.verified:
-                best = checked
+                best, stalled = checked, 0
+            else:
+                stalled += 1
             if verified >= point.gamma * (1.0 - tol) or self.problem.is_frequency_data:
-                return best
+                return self._regridded(best)
             extra = self._cuts(point, binding)
-            if resolves == VERIFY_RESOLVES or extra.size == 0 or self.deadline.expired():
+            if stalled >= VERIFY_STALL or resolves == self.settings.max_refinements \
+                    or extra.size == 0 or self.deadline.expired():
                 break
             self.omega = np.unique(np.concatenate([self.omega, extra]))
             solved = self.solve(point.parameters, verified,
@@ -297,9 +306,19 @@ class _Search:
             if solved is None:
                 break
             point = solved
-        if best.verified >= best.gamma * (1.0 - FALLBACK_SHORTFALL):
+        claimed, best = best.gamma, self._regridded(best)
+        if best.verified >= claimed * (1.0 - FALLBACK_SHORTFALL):
             return best
         return self._fixed_pole_fallback(best)
+
+    def _regridded(self, point: _Point) -> _Point:
+        """``point`` with its gridded gamma on every frequency known now (the cuts of
+        later re-solves included): the next phase measures its steps against it, and
+        a gridded gamma from a smaller grid overstates it (measured on the joint,
+        Omega(5, 2, 2): 2862 against 2846 verified, and the next phase found no step
+        that beat it)."""
+        gamma = min(point.gamma, self.achieved(point, self.omega))
+        return _Point(point.parameters, point.filter, gamma, self.omega, point.verified)
 
     def _cuts(self, point: _Point, binding: list[float]) -> NDArray:
         """Frequencies to add after a verification fell short, as the fixed-pole design
