@@ -276,8 +276,8 @@ class _Search:
         where each cut moves the dip beside it (measured on the rotary link,
         Omega(6, 2, 2): a shortfall of 1.3e-3 over 13-37 rad/s, 30 re-solves of one
         verification, 4.6 s of a 4.9 s design, none of them above the first); more
-        cuts gain at most the shortfall.  Elsewhere the re-solves do raise it (the
-        joint, Omega(5, 2, 2): four re-solves left the design 0.17 % lower).
+        cuts gain at most the shortfall.  The point returned carries its gridded gamma
+        on every known frequency (:meth:`_regridded`).
         """
         tol = self.settings.certificate_tolerance
         best: _Point | None = None
@@ -324,10 +324,9 @@ class _Search:
         """Frequencies to add after a verification fell short, as the fixed-pole design
         adds them: the binding frequency (a decade beyond the base grid for the limit at
         infinite frequency) and the minima of the fine windows around the base grid's
-        minima that fall below the gridded gamma, each with close neighbours.  Measured
-        on the rotary link, Omega(6, 2, 2): one binding frequency per re-solve took 30
-        re-solves of a verification (the dip moved beside each cut), 4.6 s of a 4.9 s
-        design.
+        minima that fall below the gridded gamma, each with close neighbours (a cut at
+        the dip alone lets the next solve move the dip beside it; on a flat band it
+        moves anyway, which :meth:`verify` stops).
         """
         grid = base_grid(self.problem, self.settings, point.filter.poles())
         cone_form = self.settings.cone_form
