@@ -179,8 +179,9 @@ def test_a_phase_that_fails_its_verification_keeps_the_fixed_pole_design_at_its_
     """The joint, Omega(6, 2, 2), one start: its first phase raises the gridded gamma
     from 4478 to 26158, but the filter at its end has |W_TD Q| = 1.0002 between the
     grid points (after a re-solve, 1 at infinite frequency).  The certified
-    fixed-pole design at those poles verifies 26055 (measured; 0.853 of the limit),
-    where the search used to give the whole phase up and return the start (0.147)."""
+    fixed-pole design at those poles verifies 26055 (measured: 0.853 of the limit, and
+    0.958 once the verified points are re-gridded for the next phase), where the
+    search used to give the whole phase up and return the start (0.147)."""
     from qconvex.cases import load_case
 
     problem = load_case("two_inertia_joint").inner_loop_problem(2)
@@ -197,7 +198,7 @@ def test_a_verification_short_on_a_flat_band_is_bounded_in_re_solves() -> None:
     """The rotary link, Omega(6, 2, 2): the filter at the end of the search falls
     1.3e-3 short of its gridded gamma over a flat band (13-37 rad/s) where each cut
     moves the dip beside it.  The verification keeps its best filter once re-solves
-    stop raising it (measured: 22 cone solves in the whole design, 123 when every
+    stop raising it (measured: 9 cone solves in the whole design, 123 when every
     re-solve added one frequency until max_refinements), at the same verified gamma,
     which the limit bounds and a second evaluation reproduces."""
     from qconvex.cases import load_case
