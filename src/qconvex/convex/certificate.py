@@ -246,6 +246,24 @@ def window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
     return best_w, best_r
 
 
+def shortfall_cuts(problem: StackedProblem, candidate: ScaledFilter, grid: NDArray[np.float64],
+                   ratios: NDArray[np.float64], binding: list[float], threshold: float,
+                   settings: FixedPoleSettings) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The frequencies to add after a continuous verification fell short of ``threshold``.
+
+    Returns (the evaluator's finite binding frequencies, with a decade beyond ``grid``
+    for a binding limit at infinite frequency; the minima of the fine windows around
+    the base grid's minima, ``ratios`` being the candidate's on ``grid``, that fall
+    below the threshold).
+    """
+    centres = local_minima(ratios, np.inf, settings.max_added)
+    window_w, window_r = window_minima(problem, candidate, grid, centres, settings.cone_form)
+    exact = [w for w in binding if math.isfinite(w) and w > 0]
+    if any(math.isinf(w) for w in binding):
+        exact.append(float(grid[-1] * 10.0))
+    return np.asarray(exact, dtype=float), window_w[window_r < threshold]
+
+
 def cluster(frequencies: NDArray[np.float64]) -> NDArray[np.float64]:
     """Each frequency with neighbours at relative distances +-``_CLUSTER_SPACING``.
 
@@ -419,13 +437,9 @@ def design_fixed_poles(
                 status = search.status
                 message = search.message
                 break
-            centres = local_minima(ratios, np.inf, settings.max_added)
-            window_w, window_r = window_minima(problem, candidate, omega, centres, cone_form)
-            extra = [w for w in binding if math.isfinite(w) and w > 0]
-            if any(math.isinf(w) for w in binding):
-                extra.append(float(omega[-1] * 10.0))
-            new = np.concatenate([np.asarray(extra, dtype=float),
-                                  cluster(window_w[window_r < threshold])])
+            exact, windows = shortfall_cuts(problem, candidate, omega, ratios, binding,
+                                            threshold, settings)
+            new = np.concatenate([exact, cluster(windows)])
         if deadline.expired():
             status, message = Status.TIME_LIMIT, f"time limit of {deadline.time_limit} s reached"
             break

@@ -65,7 +65,7 @@ from ..limits import Deadline
 from ..problem import StackedProblem
 from ..results import Status
 from .certificate import (FixedPoleResult, FixedPoleSettings, local_minima, base_grid,
-                          continuous_gamma, design_fixed_poles, window_minima, cluster)
+                          continuous_gamma, design_fixed_poles, shortfall_cuts, cluster)
 from .frequency_data import affine_rows, apply_step
 from .direct import ProgramCache, maximise_gamma
 from .gamma_search import GammaSearchSettings
@@ -329,15 +329,11 @@ class _Search:
         moves anyway, which :meth:`verify` stops).
         """
         grid = base_grid(self.problem, self.settings, point.filter.poles())
-        cone_form = self.settings.cone_form
         threshold = point.gamma * (1.0 - self.settings.certificate_tolerance)
-        centres = local_minima(self._ratios(point.filter, grid), np.inf, self.settings.max_added)
-        window_w, window_r = window_minima(self.problem, point.filter, grid, centres, cone_form)
-        exact = [w for w in binding if math.isfinite(w) and w > 0]
-        if any(math.isinf(w) for w in binding):
-            exact.append(float(grid[-1] * 10.0))
-        return np.concatenate([cluster(np.asarray(exact, dtype=float)),
-                               cluster(window_w[window_r < threshold])])
+        exact, windows = shortfall_cuts(self.problem, point.filter, grid,
+                                        self._ratios(point.filter, grid), binding, threshold,
+                                        self.settings)
+        return np.concatenate([cluster(exact), cluster(windows)])
 
     def _fixed_pole_fallback(self, point: _Point) -> _Point:
         """The better of ``point`` (verified below its gridded gamma) and the certified
@@ -461,7 +457,7 @@ def search_poles(problem: StackedProblem, start: FixedPoleResult, settings: Fixe
             continue
         # verify the phase's end point; a shortfall re-solves on the frequencies it found
         verified = state.verify(point)
-        if verified is None or not verified.verified > anchor.verified:
+        if not verified.verified > anchor.verified:
             point = anchor
             if status is not Status.CONVERGED:
                 break
