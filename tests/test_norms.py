@@ -105,3 +105,49 @@ def test_polish_many_falls_back_to_the_scalar_search_for_mimo() -> None:
     values, where = _polish_many(mimo, np.array([1.3]), 1e-10)
     scalar, at = _polish(mimo, 1.3, 1e-10)
     assert values[0] == scalar and where[0] == at
+
+
+# ------------------------------------------------ the check of AB13DD's answer
+
+@pytest.mark.parametrize("shortfall", [1e-9, 1e-6, 1e-2, 0.5])
+@pytest.mark.parametrize("case, q, family, factor", CASES)
+def test_check_raises_a_low_ab13dd_answer_to_the_peak(monkeypatch, shortfall, case, q,
+                                                      family, factor) -> None:
+    """A value below the peak (at a wrong frequency) is raised to the peak.
+
+    AB13DD's answer is replaced by one too low by ``shortfall`` (relative) at a
+    frequency a decade off; the check (samples, polish, one Hamiltonian level at the
+    requested accuracy, level-set steps) must still return the norm of the honest
+    call, and a gain attained at the frequency it reports.
+    """
+    import qconvex.norms as norms
+
+    for system in _rows(case, q, family, factor):
+        honest = hinf_norm(system)
+        if not 0.0 < honest.peak_frequency < math.inf:
+            continue
+        low = (honest.value * (1.0 - shortfall), honest.peak_frequency * 10.0)
+        monkeypatch.setattr(norms, "_ab13dd", lambda *args, low=low: low)
+        checked = hinf_norm(system)
+        monkeypatch.undo()
+        assert checked.value == pytest.approx(honest.value, rel=1e-10)
+        attained = float(_gains(system, np.array([checked.peak_frequency]))[0])
+        assert attained == pytest.approx(checked.value, rel=1e-12)
+
+
+def test_check_near_the_feedthrough_gain_finds_the_interior_peak() -> None:
+    """1 - Q with sigma_max(D) = 1 and an interior peak above it (coarse level first).
+
+    For the binomial filter of Omega(5, 3, 2) at 30 rad/s, |1 - Q| peaks near
+    39 rad/s at about 1.95 while AB13DD has been seen to return sigma_max(D) = 1;
+    the norm must be the dense grid's peak, polished.
+    """
+    f = as_filter_coefficients(classical_filter("binomial", Structure(5, 3, 2), 30.0))
+    w0 = f.frequency_scale
+    system = f.sensitivity_realization(w0, 0)
+    result = hinf_norm(system)
+    dense = np.logspace(-3, 3, 200001)
+    grid_peak = float(_gains(system, dense).max())
+    assert result.value >= grid_peak * (1 - 1e-12)
+    assert result.value <= grid_peak * (1 + 1e-8)
+    assert result.value > 1.9

@@ -36,6 +36,9 @@ CHECK_MARGIN = 1e-7
 #: and near a flat peak the crossing pair is perturbed far off the axis (measured:
 #: |Re| / |eigenvalue| = 7e-3 at a level 1e-8 below the peak).
 NEAR_AXIS_TOLERANCE = 0.1
+#: A value within this relative distance of sigma_max(D) is checked at the coarse
+#: level ``CHECK_MARGIN`` first; further above it the requested accuracy alone.
+COARSE_LEVEL_CLEARANCE = 1e-3
 #: Bound on the level-set (Bruinsma-Steinbuch) steps of the check.
 MAX_LEVEL_STEPS = 50
 #: Log-spaced sample frequencies per decade for the check's starting lower bound.
@@ -55,6 +58,10 @@ POLISH_STEPS = 30
 #: Newton steps (in x = log w) below which a peak counts as polished: the gain is
 #: then stationary to about |g''| dx^2 / g ~ 1e-18 relative, far below NORM_TOLERANCE.
 POLISH_STEP_TOLERANCE = 1e-9
+#: A peak also counts as polished when the Newton step's predicted rise of the
+#: squared gain is below this fraction of ``tol`` (relative): a further step would
+#: change the value by less than a tenth of the norm's accuracy.
+POLISH_GAIN_TOLERANCE = 0.1
 #: Quarterings of a Newton step that did not raise the gain, before that peak stops.
 POLISH_BACKTRACKS = 6
 
@@ -181,12 +188,18 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
     [gamma W_C (1 - Q); W_TD Q] with poles spread over six decades (D = 0) it
     returned 1.4e-7 below the peak (1.5e-9 below when told JOBD = 'D').
     This check only ever raises the value to a gain actually attained: it samples
-    the gain at the natural frequencies of A and on a log grid, then takes the
+    the gain at the natural frequencies of A and on a log grid, polishes the sampled
+    peaks near the best one together with AB13DD's frequency, then takes the
     Hamiltonian of a level just above the value (its eigenvalues on the imaginary
     axis are the frequencies where sigma_max(G(jw)) equals the level).  Near-axis
     eigenvalues, with the midpoints between them, are candidate frequencies
-    (Bruinsma-Steinbuch steps); the search stops when none of them beats the value,
-    and the best frequency is polished by a bounded scalar search.
+    (Bruinsma-Steinbuch steps); the search stops when none of them crosses the
+    level, and a peak found by these steps is polished as well.  The level is the
+    requested accuracy (2 ``tol`` above the value), preceded by the coarse
+    ``CHECK_MARGIN`` only when the value is within ``COARSE_LEVEL_CLEARANCE`` of
+    sigma_max(D), where the fine level's Hamiltonian is ill-conditioned.  Measured
+    on the 366 norms of 60 evaluations of (29): one Hamiltonian per norm on
+    average (1.7 before), 1.9 ms per norm against 3.1 ms, the same values to 1e-14.
     """
     d_norm = float(np.linalg.svd(system.d, compute_uv=False)[0])
     eigenvalues = np.linalg.eigvals(system.a)
@@ -206,36 +219,45 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
     best = int(np.argmax(gains))
     if gains[best] > value:
         value, frequency = float(gains[best]), float(candidates[best])
-    # Every local maximum of the sampled gain near the best is polished: the level-set
-    # step below cannot be trusted to find a second peak when the Hamiltonian is
-    # ill-conditioned (see POLISH_WINDOW).
+    # Every local maximum of the sampled gain near the best is polished, and with
+    # them AB13DD's own peak frequency (one batched search): the level-set step
+    # below cannot be trusted to find a second peak when the Hamiltonian is
+    # ill-conditioned (see POLISH_WINDOW), nor to resolve a flat peak to 1e-10.
     sampled = gains[-grid.size:]
     interior = np.flatnonzero((sampled[1:-1] >= sampled[:-2]) & (sampled[1:-1] >= sampled[2:])) + 1
-    chosen = interior[sampled[interior] >= (1.0 - POLISH_WINDOW) * gains[best]]
-    polished = math.nan
-    if chosen.size:
-        peaks, wheres = _polish_many(system, grid[chosen], tol)
+    starts = grid[interior[sampled[interior] >= (1.0 - POLISH_WINDOW) * gains[best]]]
+    if 0.0 < frequency < math.inf:
+        starts = np.append(starts, frequency)
+    polished = np.empty(0)
+    if starts.size:
+        peaks, polished = _polish_many(system, starts, tol)
         top = int(np.argmax(peaks))
         if peaks[top] > value:
-            value, frequency = float(peaks[top]), float(wheres[top])
-            polished = frequency
+            value, frequency = float(peaks[top]), float(polished[top])
     if d_norm > value:
         value, frequency = d_norm, math.inf
-    # First a coarse level (well conditioned even when the value is sigma_max(D)),
-    # then the requested accuracy.
-    for margin in (CHECK_MARGIN, 2.0 * tol):
+    # A level just above sigma_max(D) makes the Hamiltonian ill-conditioned (its
+    # R = D^T D - level^2 I is nearly singular): there a coarse level comes first.
+    # Elsewhere both levels are conditioned alike and the requested one suffices.
+    coarse = value <= d_norm * (1.0 + COARSE_LEVEL_CLEARANCE)
+    stepped = False
+    for margin in ((CHECK_MARGIN, 2.0 * tol) if coarse else (2.0 * tol,)):
         for _ in range(MAX_LEVEL_STEPS):
             points = _level_candidates(system, value * (1.0 + margin))
             if points.size == 0:
                 break
             gains = _gains(system, points)
             best = int(np.argmax(gains))
-            if not gains[best] > value:
+            if not gains[best] > value * (1.0 + 0.5 * margin):
+                # no crossing of the level: a candidate's gain is at most the value
+                # up to rounding (near-axis eigenvalues of a flat peak), and is kept
+                # when it is above it
+                if gains[best] > value:
+                    value, frequency = float(gains[best]), float(points[best])
                 break
-            value, frequency = float(gains[best]), float(points[best])
-    if 0.0 < frequency < math.inf and frequency != polished:
-        # The Hamiltonian cannot resolve a flat peak to 1e-10: polish the value
-        # (a frequency that is already a polished peak is not polished twice).
+            value, frequency, stepped = float(gains[best]), float(points[best]), True
+    if stepped and 0.0 < frequency < math.inf and frequency not in polished:
+        # a peak the level-set steps found is polished too
         peaks, wheres = _polish_many(system, np.array([frequency]), tol)
         if peaks[0] > value:
             value, frequency = float(peaks[0]), float(wheres[0])
@@ -286,7 +308,10 @@ def _polish_many(system: Realization, frequencies: NDArray[np.float64],
         newton = np.where(gxx < 0.0, -gx / np.where(gxx < 0.0, gxx, -1.0),
                           np.sign(gx) * width / 4.0)
         step = np.where(active, np.clip(newton, low - x, high - x), 0.0)
-        active &= np.abs(step) > POLISH_STEP_TOLERANCE
+        # stationary where the step is tiny or Newton's predicted rise of g,
+        # -gx^2 / (2 gxx), is far below the accuracy asked of the norm
+        flat = (gxx < 0.0) & (0.5 * gx * newton <= POLISH_GAIN_TOLERANCE * tol * g)
+        active &= (np.abs(step) > POLISH_STEP_TOLERANCE) & ~flat
         if not np.any(active):
             break
         for _ in range(POLISH_BACKTRACKS):
@@ -344,13 +369,21 @@ def _level_candidates(system: Realization, level: float) -> NDArray[np.float64]:
     Returns |Im| of the near-axis eigenvalues and the midpoints between them.
     """
     a, b, c, d = system.a, system.b, system.c, system.d
+    n = a.shape[0]
     p, m = d.shape
-    r_inv = np.linalg.inv(d.T @ d - level**2 * np.eye(m))
-    s_inv = np.linalg.inv(d @ d.T - level**2 * np.eye(p))
-    hamiltonian = np.block([
-        [a - b @ r_inv @ d.T @ c, -level * b @ r_inv @ b.T],
-        [level * c.T @ s_inv @ c, -a.T + c.T @ d @ r_inv @ b.T],
-    ])
+    hamiltonian = np.empty((2 * n, 2 * n))
+    if np.any(d):
+        r_inv = np.linalg.inv(d.T @ d - level**2 * np.eye(m))
+        s_inv = np.linalg.inv(d @ d.T - level**2 * np.eye(p))
+        hamiltonian[:n, :n] = a - b @ r_inv @ d.T @ c
+        hamiltonian[:n, n:] = -level * b @ r_inv @ b.T
+        hamiltonian[n:, :n] = level * c.T @ s_inv @ c
+        hamiltonian[n:, n:] = -a.T + c.T @ d @ r_inv @ b.T
+    else:  # R = S = -level^2 I
+        hamiltonian[:n, :n] = a
+        hamiltonian[:n, n:] = (b @ b.T) / level
+        hamiltonian[n:, :n] = -(c.T @ c) / level
+        hamiltonian[n:, n:] = -a.T
     eigenvalues = np.linalg.eigvals(hamiltonian)
     near = (np.abs(eigenvalues.real) <= NEAR_AXIS_TOLERANCE * np.abs(eigenvalues)) \
         & (eigenvalues.imag > 0)
