@@ -26,7 +26,9 @@ from qconvex import (
     make_q_filter,
     makeweight,
 )
+from qconvex.cases import load_case
 from qconvex.convex.gamma_search import GammaSearchSettings, search_gamma
+from qconvex.evaluation import stacked_responses
 from qconvex.convex.parametrization import ScaledFilter
 from qconvex.convex.socp import PeakSolution, SolveOutcome
 from qconvex.limits import Deadline
@@ -344,3 +346,31 @@ def test_scaled_filter_round_trip_is_exact() -> None:
     assert np.array_equal(rebuilt.numerator[:2], rebuilt.denominator[:2])
     assert rebuilt.numerator[2] == pytest.approx(2e-3, rel=1e-14)
     assert rebuilt.denominator == pytest.approx(denominator, rel=1e-14)
+
+
+def test_given_poles_with_the_bound_binding_at_infinite_frequency_verify() -> None:
+    """The poles of a verified design, given back, give a verified design.
+
+    These are the poles of an earlier default design of the two-inertia joint,
+    Omega(5, 2, 1) (gamma 1456.78).  Its optimum at these poles has |W_TD Q| binding
+    at infinite frequency; the fixed-pole design used to cut it only a decade beyond
+    its grid, where the solver put |W_TD Q| = 1 - 4.8e-10 while the limit was
+    1 + 3.6e-9, and it stopped with no verified filter.  The far cut closes the gap.
+    The figure is checked against a fresh evaluation, and the bound at infinity
+    against the feedthrough of W_TD Q.
+    """
+    case = load_case("two_inertia_joint")
+    problem = case.inner_loop_problem(1)
+    poles = (-698.4267559241019 + 574.3821072493907j, -698.4267559241019 - 574.3821072493907j,
+             -161.27760644555792 + 0j, -34.9940618238061 + 31.93218240378092j,
+             -34.9940618238061 - 31.93218240378092j)
+    structure = Structure(5, 2, 1)
+    result = design(problem, structure, method="socp", poles=poles)
+    assert_exact_structure(result, structure)
+    check = evaluate(problem, result.q_filter)
+    assert result.gamma == pytest.approx(check.gamma, rel=1e-8)
+    # within the default gridded tolerance of the pole search's own design
+    assert result.gamma >= 0.998 * 1456.78
+    assert check.robustness_norm < 1.0
+    top = np.abs(stacked_responses(problem, result.coefficients, np.array([1e12]))[1][0])
+    assert top < 1.0

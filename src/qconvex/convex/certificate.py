@@ -246,13 +246,23 @@ def window_minima(problem: StackedProblem, current: ScaledFilter, grid: NDArray,
     return best_w, best_r
 
 
+#: A binding limit at infinite frequency is also cut this far beyond the base grid:
+#: the solver puts the bound at the cut to within its tolerance, and a decade beyond
+#: the grid is not close enough to the limit (measured on the two-inertia joint,
+#: Omega(5, 2, 1), at the poles of the default design: |W_TD Q| = 1 - 4.8e-10 at the
+#: decade cut and 1 + 3.6e-9 at infinite frequency, so no verified filter; the gap
+#: to the limit falls like 1 / w^2, 4e-15 at this factor).
+FAR_CUT_FACTOR = 1e4
+
+
 def shortfall_cuts(problem: StackedProblem, candidate: ScaledFilter, grid: NDArray[np.float64],
                    ratios: NDArray[np.float64], binding: list[float], threshold: float,
                    settings: FixedPoleSettings) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The frequencies to add after a continuous verification fell short of ``threshold``.
 
-    Returns (the evaluator's finite binding frequencies, with a decade beyond ``grid``
-    for a binding limit at infinite frequency; the minima of the fine windows around
+    Returns (the evaluator's finite binding frequencies, with a decade and
+    ``FAR_CUT_FACTOR`` beyond ``grid`` for a binding limit at infinite frequency; the
+    minima of the fine windows around
     the base grid's minima, ``ratios`` being the candidate's on ``grid``, that fall
     below the threshold).
     """
@@ -260,7 +270,7 @@ def shortfall_cuts(problem: StackedProblem, candidate: ScaledFilter, grid: NDArr
     window_w, window_r = window_minima(problem, candidate, grid, centres, settings.cone_form)
     exact = [w for w in binding if math.isfinite(w) and w > 0]
     if any(math.isinf(w) for w in binding):
-        exact.append(float(grid[-1] * 10.0))
+        exact += [float(grid[-1] * 10.0), float(grid[-1] * FAR_CUT_FACTOR)]
     return np.asarray(exact, dtype=float), window_w[window_r < threshold]
 
 
