@@ -104,9 +104,6 @@ VERIFY_STALL = 2
 #: A verification still short of the gridded gamma by more than this (relative)
 #: after its re-solves asks for the certified fixed-pole design at the same poles.
 FALLBACK_SHORTFALL = 1e-2
-#: Known frequencies kept in a solve: admissible gamma within this factor of the
-#: current gamma (the others are brought back by the cutting planes if they bind).
-NEAR_ACTIVE_FACTOR = 2.0
 
 
 @dataclass(frozen=True)
