@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import qconvex.routes.classical as classical_module
+from qconvex.cases import load_case
 from qconvex import (
     InfeasibleError,
     InnerLoopProblem,
@@ -114,13 +115,14 @@ def test_default_range_moves_outward_when_the_best_point_is_on_its_edge() -> Non
 
 
 def test_max_evaluations_gives_iteration_limit() -> None:
+    """The budget binds in the refinement (the screened scan evaluates few points)."""
     problem = problem_for(0)
-    result = design(problem, Structure(2, 2, 0), method="bessel", scan_points=21, max_evaluations=21)
+    result = design(problem, Structure(2, 2, 0), method="bessel", scan_points=5, max_evaluations=5)
     assert result.status is Status.ITERATION_LIMIT
-    assert result.statistics.n_solves == 21
-    assert "max_evaluations=21" in result.statistics.message or "refinement stopped" in result.statistics.message
+    assert result.statistics.n_solves == 5
+    assert "max_evaluations=5" in result.statistics.message or "refinement stopped" in result.statistics.message
     assert result.gamma > 0
-    generous = design(problem, Structure(2, 2, 0), method="bessel", scan_points=21, max_evaluations=200)
+    generous = design(problem, Structure(2, 2, 0), method="bessel", scan_points=5, max_evaluations=200)
     assert generous.status is Status.CONVERGED and generous.statistics.n_solves <= 200
     assert generous.gamma >= result.gamma * (1 - 1e-12)
 
@@ -216,3 +218,24 @@ def test_routes_and_details() -> None:
     for bandwidth, gamma in list(zip(details.scan_bandwidths, details.scan_gammas))[::15]:
         f = classical_filter("butterworth", Structure(2, 2, 0), bandwidth)
         assert evaluate(problem_for(0), f).gamma == gamma
+
+
+@pytest.mark.parametrize("family, q", [("binomial", 0), ("butterworth", 1), ("bessel", 2)])
+def test_screened_scan_gives_the_full_scans_design(monkeypatch, family: str, q: int) -> None:
+    """Leaving out scan points whose upper bound is below the best verified gamma
+    changes nothing: the same bandwidth and gamma bit for bit as evaluating every
+    scan point, with fewer evaluations; every left-out point's verified gamma is
+    indeed below the best (checked by evaluating it)."""
+    problem = load_case("hdd_fpw").inner_loop_problem(q)
+    structure = Structure(2 + q, 2, q)
+    screened = design(problem, structure, method=family)
+    evaluated = set(screened.details.scan_bandwidths)
+    monkeypatch.setattr(classical_module._BandwidthSearch, "screened_scan",
+                        lambda self, grid: np.array([self.gamma(x) for x in grid]))
+    full = design(problem, structure, method=family)
+    assert screened.gamma == full.gamma
+    assert screened.details.bandwidth == full.details.bandwidth
+    assert screened.statistics.n_solves < full.statistics.n_solves
+    left_out = [(b, g) for b, g in zip(full.details.scan_bandwidths, full.details.scan_gammas)
+                if b not in evaluated]
+    assert left_out and all(g < screened.gamma for _, g in left_out)

@@ -296,6 +296,33 @@ def gridded_gamma(problem: StackedProblem, q_filter: object, omega: ArrayLike) -
     return grid_gamma(np.abs(performance), np.abs(robustness))[0]
 
 
+def sampled_upper_bound(problem: StackedProblem, q_filter: object) -> float:
+    """An upper bound on the gamma :func:`evaluate` certifies, from a few samples.
+
+    The smallest pointwise gamma of the rows at the evaluator's own sample
+    frequencies (0, the weights' corners, the filter's pole magnitudes and a log grid
+    a decade beyond them): every pointwise value bounds the gamma of (29) on
+    continuous frequency from above.  For screening search candidates before their
+    (much dearer) evaluation; nan when nothing finite can be sampled.
+
+    Parameters
+    ----------
+    problem : StackedProblem
+        With rational weights (frequency-data weights are evaluated at their data
+        frequencies only, where this is not a bound).
+    q_filter : control.TransferFunction or FilterCoefficients
+
+    Returns
+    -------
+    float
+    """
+    coefficients = as_filter_coefficients(q_filter)
+    samples = _pointwise_samples(problem, coefficients, coefficients.poles())
+    if samples is None:
+        return math.nan
+    return grid_gamma(samples[1], samples[2])[0]
+
+
 def candidate_gamma(problem: StackedProblem, q_filter: object) -> float:
     """The verified gamma of a search candidate, 0 when it cannot be verified.
 
