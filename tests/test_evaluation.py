@@ -529,3 +529,41 @@ def test_the_bracket_closes_where_the_robustness_row_nearly_binds():
     omega = np.sort(np.concatenate([np.logspace(-2, 7, 20001), w * np.logspace(-0.01, 0.01, 20001)]))
     dense = gridded_gamma(problem, result.coefficients, omega)
     assert dense * (1 - 1e-8) <= evaluation.gamma <= dense * (1 + 1e-10)
+
+
+@pytest.mark.parametrize("case, q, n", [("hdd_nss_v1", 1, 5), ("hdd_nss_v2", 0, 4), ("hdd_fpw", 0, 4),
+                                        ("rotary_flexible_link", 2, 5)])
+def test_one_stacked_norm_when_the_pointwise_bound_is_the_minimum(monkeypatch, case, q, n):
+    """The first stacked norm is taken just below the refined pointwise bound, by a
+    margin set by the slope of f at the pointwise binding frequency: where that bound
+    is the minimum, this one norm certifies the lower end and closes the bracket.
+    These fixed-pole SOCP filters have ||W_TD Q|| > 0.99, so the chord from
+    f(0) = ||W_TD Q||^2 alone is weak (the bracket used to need a second stacked
+    norm), while |W_TD Q| is small where gamma binds.  The figure is checked against
+    a dense grid around the binding frequency (an upper bound, accurate to about
+    1e-10 at a smooth minimum)."""
+    import qconvex.evaluation as evaluation_module
+    from qconvex import design
+    from qconvex.cases import load_case
+
+    problem = load_case(case).inner_loop_problem(q)
+    k = load_case(case).relative_degree
+    f = design(problem, Structure(n, k, q), method="socp", poles="binomial",
+               pole_updates=0).q_filter
+    stacked = []
+    original = evaluation_module.hinf_norm
+
+    def counting(system, *args, **kwargs):
+        if system.d.shape[0] == 2:
+            stacked.append(system)
+        return original(system, *args, **kwargs)
+
+    monkeypatch.setattr(evaluation_module, "hinf_norm", counting)
+    result = evaluate(problem, f)
+    assert result.feasible and result.robustness_norm > 0.99
+    assert len(stacked) == 1
+    assert result.gamma_upper - result.gamma <= 2 * GAMMA_TOLERANCE * result.gamma_upper
+    w = result.binding_frequency
+    omega = np.sort(np.concatenate([np.logspace(-3, 7, 20001), w * np.logspace(-0.01, 0.01, 20001)]))
+    dense = gridded_gamma(problem, f, omega)
+    assert dense * (1 - 2e-8) <= result.gamma <= dense * (1 + 1e-10)

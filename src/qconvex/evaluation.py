@@ -97,6 +97,12 @@ MAX_GAMMA_ITERATIONS = 60
 NEWTON_PROGRESS = 0.1
 #: Safety factor of the last probe below the upper bound (see :func:`_gamma_bracket`).
 PROBE_SAFETY = 2.0
+#: How far a computed f(u*) is expected to exceed 1 (relative): the inflation of f
+#: by the norm's accuracy (4e-10) and a norm error of half its bound.  The first
+#: norm is taken ``PROBE_SAFETY`` times this (over the slope of f) below the
+#: pointwise bound; a larger error only costs the norms of the chord and Newton
+#: steps that follow.
+NORM_EXCESS = 5.0 * NORM_TOLERANCE
 #: Log-spaced exact samples per decade of the cross-check (:func:`_cross_check`).
 CROSS_CHECK_SAMPLES_PER_DECADE = 10
 #: Relative slack of the cross-check: the norms are accurate to 1e-10, the pointwise
@@ -775,8 +781,12 @@ def _gamma_bracket(
 
     ``pointwise`` = (gamma, frequency in rad/s): a pointwise value of the gamma of
     (29) (:func:`_refined_grid_gamma`), an upper bound on gamma* from which the
-    Newton steps start: near u* the first chord closes the bracket (measured on the
-    two-inertia joint, n = 6: one stacked norm per evaluation instead of four).  When
+    Newton steps start.  The first norm is taken just below it, by
+    ``PROBE_SAFETY * NORM_EXCESS`` over the slope 1 - |B|^2 of f at the pointwise
+    binding frequency: where the bound is the minimum, f(u) <= 1 holds there with
+    the norm's error and this one norm closes the bracket (measured on 60 fixed-pole
+    SOCP filters of the built-in cases: 34 evaluations took one stacked norm instead
+    of two, the reported gammas moved by at most 7e-9).  When
     ||B|| is close to 1 the chord is weak (its lower end lies about
     (f(u) - 1) / (1 - f(0)) below u); after the Newton steps, one probe just below
     the upper bound, where f(u) <= 1 is predicted from the slope of f at the
@@ -795,13 +805,21 @@ def _gamma_bracket(
     u_upper = (1.0 - b**2) / performance_norm**2
     u_lower = 0.0
     binding = performance_peak_scaled
+    u = u_upper
     if pointwise is not None and 0.0 < pointwise[0] and pointwise[0] ** 2 <= u_upper:
         u_upper, binding = pointwise[0] ** 2, pointwise[1] / w0
+        # the first norm just below the pointwise bound, where f(u) <= 1 is expected
+        # to hold with the norm's error (f rises with slope 1 - |B|^2 at the binding
+        # frequency): when the bound is the minimum, this one norm closes the bracket
+        _, b_pointwise = _row_values(problem, coefficients, performance_row, robustness_row,
+                                     w0, binding)
+        slope = 1.0 - b_pointwise**2
+        eps = PROBE_SAFETY * NORM_EXCESS / slope if slope > 0.0 else math.inf
+        u = u_upper * (1.0 - eps) if eps < 1.0 else u_upper
     # AB13DD's norm is accurate to a relative NORM_TOLERANCE; inflate f(u) by that
     # much before using it in the (certified) chord bound.
     inflate = (1.0 + 2.0 * NORM_TOLERANCE) ** 2
     probed = False
-    u = u_upper
     for _ in range(max_iterations):
         stacked = stack_outputs([performance_row.scale_outputs([math.sqrt(u)]), robustness_row])
         result = hinf_norm(stacked)
