@@ -209,3 +209,25 @@ def test_statespace_filter_is_accepted() -> None:
     f = as_filter_coefficients(control.ss(10 / (s + 10)))
     assert f.order == 1 and f.relative_degree == 1
     np.testing.assert_allclose(f.numerator / f.denominator[-1], [10.0])
+
+
+def test_bandwidth_where_the_level_is_met_at_a_grid_point() -> None:
+    """A second-order Butterworth filter has |Q(j w_b)| = 1/sqrt(2) exactly, and w_b is
+    its frequency scale, a point of the search grid: there the grid's test and the
+    refinement's saw the level on different sides (rounding) and Brent's method
+    raised.  This filter came out of the classical route on hdd_fpw, q = 0."""
+    f = make_q_filter([1.0, 3.60160788e-04, 6.48578966e-08], [], Structure(2, 2, 0))
+    coefficients = as_filter_coefficients(f)
+    w_b = 1.0 / math.sqrt(6.48578966e-08)
+    assert coefficients.bandwidth() == pytest.approx(w_b, rel=1e-6)
+
+
+@pytest.mark.parametrize("order", [1, 2, 3, 4, 5])
+def test_butterworth_bandwidth_is_its_corner(order: int) -> None:
+    """|B_n(j w / w_b)| = 1 / sqrt(1 + (w / w_b)^(2 n)): the -3 dB point is w_b, over
+    bandwidths spread over decades (each a grid point of the search)."""
+    from qconvex.families import classical_filter
+
+    for w_b in np.logspace(-2, 5, 29):
+        coefficients = as_filter_coefficients(classical_filter("butterworth", Structure(order, order, 0), w_b))
+        assert coefficients.bandwidth() == pytest.approx(w_b, rel=1e-9)

@@ -144,10 +144,19 @@ class FilterCoefficients:
         index = int(below[0])
         if index == 0:
             return float(grid[0])
-        crossing = scipy.optimize.brentq(
-            lambda x: float(abs(self.response(np.array([np.exp(x)]))[0]) - level),
-            np.log(grid[index - 1]), np.log(grid[index]), xtol=1e-12,
-        )
+
+        def excess(x: float) -> float:
+            return float(abs(self.response(np.array([np.exp(x)]))[0]) - level)
+
+        # the bracket's ends evaluated as Brent evaluates them: where |Q| equals the
+        # level at a grid point to rounding (a Butterworth filter at w0, where
+        # |Q| = 1/sqrt(2) exactly), the grid's test and this one can disagree
+        low, high = float(np.log(grid[index - 1])), float(np.log(grid[index]))
+        if excess(low) <= 0.0:
+            return float(np.exp(low))
+        if excess(high) >= 0.0:
+            return float(np.exp(high))
+        crossing = scipy.optimize.brentq(excess, low, high, xtol=1e-12)
         return float(np.exp(crossing))
 
     def sensitivity_numerator(self) -> NDArray[np.float64]:
