@@ -10,9 +10,11 @@ Three measurements, each as ratios in one run (the machine may be shared):
 * ``evaluate``: ``qconvex.evaluate`` on (29) for fixed-pole SOCP filters of every
   case, q = 0, 1, 2 and n = k + q + 1 .. min(8, k + q + 4) (designed first, untimed):
   the median time of each and the median over all;
-* ``lmi``: the same as ``design`` for ``method="lmi"`` (it shares the pole choice).
+* ``lmi``: the same as ``design`` for ``method="lmi"`` (it shares the pole choice);
+* ``cli``: the wall time of ``qconvex demo`` and of ``qconvex compare --case all``
+  (each once, in a temporary directory, in subprocesses as a user runs them).
 
-Run: ``python benchmarks/speed_targets.py [design] [evaluate] [lmi] [--repeats 3]``
+Run: ``python benchmarks/speed_targets.py [design] [evaluate] [lmi] [cli] [--repeats 3]``
 (default: design and evaluate).  Set ``OPENBLAS_NUM_THREADS=1`` to compare with
 the library's own thread limit.
 """
@@ -21,6 +23,9 @@ from __future__ import annotations
 
 import argparse
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
 from qconvex import Structure, design, evaluate, hinf_limit
@@ -86,15 +91,32 @@ def run_evaluate(repeats: int) -> None:
           f"max {max(times) * 1e3:.2f} ms over {len(times)} filters\n")
 
 
+def run_cli() -> None:
+    print("command-line jobs, wall time of one run each")
+    commands = (["demo", "--quiet"], ["compare", "--case", "all", "--quiet"])
+    with tempfile.TemporaryDirectory() as directory:
+        for arguments in commands:
+            start = time.perf_counter()
+            completed = subprocess.run(
+                [sys.executable, "-c", "import sys; from qconvex.cli import main; sys.exit(main())",
+                 *arguments], cwd=directory, capture_output=True, text=True)
+            elapsed = time.perf_counter() - start
+            outcome = "ok" if completed.returncode == 0 else f"exit {completed.returncode}"
+            print(f"qconvex {' '.join(arguments):<30} {elapsed:8.1f} s  ({outcome})", flush=True)
+    print()
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("parts", nargs="*", default=["design", "evaluate"],
-                        choices=["design", "evaluate", "lmi"])
+                        choices=["design", "evaluate", "lmi", "cli"])
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     for part in args.parts:
         if part == "evaluate":
             run_evaluate(max(args.repeats, 5))
+        elif part == "cli":
+            run_cli()
         else:
             run_design("socp" if part == "design" else "lmi", args.repeats)
 
