@@ -531,25 +531,30 @@ def test_the_bracket_closes_where_the_robustness_row_nearly_binds():
     assert dense * (1 - 1e-8) <= evaluation.gamma <= dense * (1 + 1e-10)
 
 
-@pytest.mark.parametrize("case, q, n", [("hdd_nss_v1", 1, 5), ("hdd_nss_v2", 0, 4), ("hdd_fpw", 0, 4),
-                                        ("rotary_flexible_link", 2, 5)])
-def test_one_stacked_norm_when_the_pointwise_bound_is_the_minimum(monkeypatch, case, q, n):
+@pytest.mark.parametrize("case, q", [("two_inertia_joint", 1), ("hdd_fpw", 0),
+                                     ("rotary_flexible_link", 1)])
+def test_one_stacked_norm_when_the_pointwise_bound_is_the_minimum(monkeypatch, case, q):
     """The first stacked norm is taken just below the refined pointwise bound, by a
     margin set by the slope of f at the pointwise binding frequency: where that bound
     is the minimum, this one norm certifies the lower end and closes the bracket.
-    These fixed-pole SOCP filters have ||W_TD Q|| > 0.99, so the chord from
-    f(0) = ||W_TD Q||^2 alone is weak (the bracket used to need a second stacked
-    norm), while |W_TD Q| is small where gamma binds.  The figure is checked against
-    a dense grid around the binding frequency (an upper bound, accurate to about
-    1e-10 at a smooth minimum)."""
+    A binomial filter just below its tuned bandwidth has ||W_TD Q|| > 0.99, so the
+    chord from f(0) = ||W_TD Q||^2 alone is weak (the bracket used to need a second
+    stacked norm), while |W_TD Q| is small where gamma binds; its rows are smooth, so
+    the refined pointwise bound is the minimum.  (Not so where gamma binds at w = 0
+    behind q + 1 cancelled integrators, hdd_nss_v1 with q = 2: the realisation's gain
+    there differs from the exact rows by about 1e-9, more than the margin, and the
+    chord takes a second norm.)  The figure is checked against a
+    dense grid around the binding frequency (an upper bound, accurate to about 1e-10
+    at a smooth minimum)."""
     import qconvex.evaluation as evaluation_module
     from qconvex import design
     from qconvex.cases import load_case
 
     problem = load_case(case).inner_loop_problem(q)
     k = load_case(case).relative_degree
-    f = design(problem, Structure(n, k, q), method="socp", poles="binomial",
-               pole_updates=0).q_filter
+    structure = Structure(k + q, k, q)
+    tuned = design(problem, structure, method="binomial").details.bandwidth
+    f = classical_filter("binomial", structure, 0.999 * tuned)
     stacked = []
     original = evaluation_module.hinf_norm
 
@@ -560,7 +565,7 @@ def test_one_stacked_norm_when_the_pointwise_bound_is_the_minimum(monkeypatch, c
 
     monkeypatch.setattr(evaluation_module, "hinf_norm", counting)
     result = evaluate(problem, f)
-    assert result.feasible and result.robustness_norm > 0.99
+    assert result.feasible and 0.99 < result.robustness_norm < 1.0
     assert len(stacked) == 1
     assert result.gamma_upper - result.gamma <= 2 * GAMMA_TOLERANCE * result.gamma_upper
     w = result.binding_frequency
