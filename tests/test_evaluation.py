@@ -572,3 +572,28 @@ def test_one_stacked_norm_when_the_pointwise_bound_is_the_minimum(monkeypatch, c
     omega = np.sort(np.concatenate([np.logspace(-3, 7, 20001), w * np.logspace(-0.01, 0.01, 20001)]))
     dense = gridded_gamma(problem, f, omega)
     assert dense * (1 - 2e-8) <= result.gamma <= dense * (1 + 1e-10)
+
+
+@pytest.mark.parametrize("n", [5, 6])
+def test_refined_bound_finds_the_valley_beside_the_peak_of_the_robustness_row(n: int) -> None:
+    """For fixed-pole SOCP filters of the two-inertia joint, Omega(n, 2, 1), gamma
+    binds in a valley about 1 % wide beside the peak of |W_TD Q| (0.998: 1 - |B|^2 is
+    small there), between the samples 10 per decade: the sampled bound missed it by
+    2e-4 to 4e-4 and the bracket took Newton steps.  With the rows' peaks among the
+    samples and a zoom in every basin, the refined pointwise bound is the certified
+    gamma to the bracket's width (it is an upper bound, so it is never below it)."""
+    import qconvex.evaluation as evaluation_module
+    from qconvex import design
+    from qconvex.cases import load_case
+
+    problem = load_case("two_inertia_joint").inner_loop_problem(1)
+    f = design(problem, Structure(n, 2, 1), method="socp", poles="binomial",
+               pole_updates=0).coefficients
+    result = evaluate(problem, f)
+    assert abs(result.binding_frequency / result.robustness_peak_frequency - 1.0) < 0.01
+    samples = evaluation_module._pointwise_samples(
+        problem, f, f.poles(), (result.robustness_peak_frequency, result.performance_peak_frequency))
+    bound, _ = evaluation_module._refined_grid_gamma(problem, f, *samples)
+    assert result.gamma <= bound <= result.gamma_upper * (1.0 + 1e-9)
+    coarse = gridded_gamma(problem, f, np.logspace(0, 3, 31))
+    assert coarse > result.gamma * (1.0 + 1e-4)

@@ -547,7 +547,10 @@ def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: floa
                      f"satisfies {problem.EQUATION}"),
             **common,
         )
-    samples = _pointwise_samples(problem, coefficients, poles)
+    # the rows' peaks join the samples: gamma often binds in a narrow valley next to
+    # the peak of |W_TD Q| (1 - |B|^2 small), between the grid's samples
+    samples = _pointwise_samples(problem, coefficients, poles,
+                                 (robustness_peak, performance_peak))
     bound = None if samples is None else _refined_grid_gamma(problem, coefficients, *samples)
     lower, upper, binding = _gamma_bracket(
         problem, coefficients, performance_row, robustness_row, w0,
@@ -570,11 +573,12 @@ def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: floa
 
 
 def _pointwise_samples(problem: StackedProblem, coefficients: FilterCoefficients,
-                       poles: NDArray[np.complex128]
+                       poles: NDArray[np.complex128], extra: tuple[float, ...] = ()
                        ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]] | None:
     """(omega, |A|, |B|): the rows evaluated exactly (:func:`stacked_responses`) at 0,
-    at every weight corner and filter pole magnitude and on a log grid a decade
-    beyond them; None when there is nothing finite to sample."""
+    at every weight corner and filter pole magnitude, at the ``extra`` frequencies
+    (finite positive ones; the rows' peak frequencies) and on a log grid a decade
+    beyond the corners and poles; None when there is nothing finite to sample."""
     corners = [weight.corner_frequencies for weight in problem._weights()]
     marks = np.concatenate(corners + [np.abs(poles)])
     marks = marks[np.isfinite(marks) & (marks > 0.0)]
@@ -582,7 +586,9 @@ def _pointwise_samples(problem: StackedProblem, coefficients: FilterCoefficients
         return None
     low, high = math.log10(marks.min()) - 1.0, math.log10(marks.max()) + 1.0
     grid = np.logspace(low, high, int(CROSS_CHECK_SAMPLES_PER_DECADE * (high - low)) + 2)
-    omega = np.unique(np.concatenate([[0.0], marks, grid]))
+    added = np.asarray(extra, dtype=float)
+    added = added[np.isfinite(added) & (added > 0.0)]
+    omega = np.unique(np.concatenate([[0.0], marks, grid, added]))
     with np.errstate(all="ignore"):
         rows = stacked_responses(problem, coefficients, omega)
     a, b = np.abs(rows[0]), np.abs(rows[1])
@@ -662,26 +668,30 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
 
     # one vectorised fine sampling of every basin (between the neighbours of its
     # sampled minimum; omega[0] = 0 is replaced by a decade below), then zoom stages
-    # around the best fine sample
+    # around each basin's best fine sample (all basins in one call per stage: the
+    # deepest basin need not hold the best fine sample, measured on a valley 1 %
+    # wide beside the peak of |W_TD Q|)
     lows = np.where(omega[inner - 1] > 0.0, omega[inner - 1], omega[inner] / 10.0)
     highs = omega[inner + 1]
-    steps = np.linspace(0.0, 1.0, CROSS_CHECK_BASIN_POINTS)
-    fine = 10.0 ** (np.log10(lows)[:, None]
-                    + np.outer(np.log10(highs) - np.log10(lows), steps)).ravel()
-    fine_values = pointwise(fine)
+    points = CROSS_CHECK_BASIN_POINTS
+    steps = np.linspace(0.0, 1.0, points)
+    fine = 10.0 ** (np.log10(lows)[:, None] + np.outer(np.log10(highs) - np.log10(lows), steps))
+    fine_values = pointwise(fine.ravel()).reshape(fine.shape)
     best = int(np.argmin(fine_values))
-    if fine_values[best] < bound:
-        bound, where = float(fine_values[best]), float(fine[best])
-    span = float(np.log10(highs / lows).max()) / (CROSS_CHECK_BASIN_POINTS - 1)
-    centre = math.log10(fine[best])
+    if fine_values.flat[best] < bound:
+        bound, where = float(fine_values.flat[best]), float(fine.flat[best])
+    basins = np.arange(inner.size)
+    centre = np.log10(fine[basins, np.argmin(fine_values, axis=1)])
+    span = np.log10(highs / lows) / (points - 1)
+    offsets = np.linspace(-1.0, 1.0, points)
     for _ in range(CROSS_CHECK_ZOOMS):
-        # zoom in on the best sample (vectorised: one call per stage)
-        zoom = 10.0 ** np.linspace(centre - span, centre + span, CROSS_CHECK_BASIN_POINTS)
-        zoom_values = pointwise(zoom)
+        zoom = 10.0 ** (centre[:, None] + span[:, None] * offsets)
+        zoom_values = pointwise(zoom.ravel()).reshape(zoom.shape)
         best = int(np.argmin(zoom_values))
-        if zoom_values[best] < bound:
-            bound, where = float(zoom_values[best]), float(zoom[best])
-        centre, span = math.log10(zoom[best]), 2.0 * span / (CROSS_CHECK_BASIN_POINTS - 1)
+        if zoom_values.flat[best] < bound:
+            bound, where = float(zoom_values.flat[best]), float(zoom.flat[best])
+        centre = np.log10(zoom[basins, np.argmin(zoom_values, axis=1)])
+        span = 2.0 * span / (points - 1)
     return bound, where
 
 
@@ -784,9 +794,11 @@ def _gamma_bracket(
     Newton steps start.  The first norm is taken just below it, by
     ``PROBE_SAFETY * NORM_EXCESS`` over the slope 1 - |B|^2 of f at the pointwise
     binding frequency: where the bound is the minimum, f(u) <= 1 holds there with
-    the norm's error and this one norm closes the bracket (measured on 60 fixed-pole
-    SOCP filters of the built-in cases: 34 evaluations took one stacked norm instead
-    of two, the reported gammas moved by at most 7e-9).  When
+    the norm's error and this one norm closes the bracket; where that margin is
+    wider than the tolerance (a flat f) the first norm is at the bound itself
+    (measured on 60 fixed-pole SOCP filters of the built-in cases, with the rows'
+    peaks among the samples: 321 norms against 366, reported gammas within
+    [-1.4e-9, 6.9e-9] of the bracket started at the bound).  When
     ||B|| is close to 1 the chord is weak (its lower end lies about
     (f(u) - 1) / (1 - f(0)) below u); after the Newton steps, one probe just below
     the upper bound, where f(u) <= 1 is predicted from the slope of f at the
@@ -815,7 +827,9 @@ def _gamma_bracket(
                                      w0, binding)
         slope = 1.0 - b_pointwise**2
         eps = PROBE_SAFETY * NORM_EXCESS / slope if slope > 0.0 else math.inf
-        u = u_upper * (1.0 - eps) if eps < 1.0 else u_upper
+        # only where that closes the bracket: a flatter f is better bracketed by the
+        # chord and the probe, whose margin uses the norm's measured excess
+        u = u_upper * (1.0 - eps) if eps <= 2.0 * tolerance else u_upper
     # AB13DD's norm is accurate to a relative NORM_TOLERANCE; inflate f(u) by that
     # much before using it in the (certified) chord bound.
     inflate = (1.0 + 2.0 * NORM_TOLERANCE) ** 2
