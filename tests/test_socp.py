@@ -356,8 +356,8 @@ def test_given_poles_with_the_bound_binding_at_infinite_frequency_verify() -> No
     at infinite frequency; the fixed-pole design used to cut it only a decade beyond
     its grid, where the solver put |W_TD Q| = 1 - 4.8e-10 while the limit was
     1 + 3.6e-9, and it stopped with no verified filter.  The far cut closes the gap.
-    The figure is checked against a fresh evaluation, and the bound at infinity
-    against the feedthrough of W_TD Q.
+    The figure is checked against a fresh evaluation, and the bound near infinite
+    frequency by |W_TD Q| at 1e12 rad/s.
     """
     case = load_case("two_inertia_joint")
     problem = case.inner_loop_problem(1)
