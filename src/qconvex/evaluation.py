@@ -641,8 +641,9 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
 
     Every sampled local minimum within ``CROSS_CHECK_BASIN`` of the best (at most
     ``CROSS_CHECK_REFINEMENTS`` of them, best first) is sampled finely between its
-    neighbours, and the best fine sample is refined by zooming in on it (vectorised
-    samples, no scalar search: a call costs about 0.1 ms): the pointwise gamma can have
+    neighbours, and each basin's best fine sample is refined by zooming in on it
+    (vectorised samples, no scalar search, all basins in one call per stage): the
+    pointwise gamma can have
     several basins of nearly equal depth, and the sampled best need not lie in the
     deepest (measured: an 8-fold pole at 9.12e-5 rad/s, sampled best 0.0019152 at
     5.3e-5 rad/s, true minimum 0.0019037 at 9.67e-5 rad/s).  Every pointwise value
@@ -825,8 +826,7 @@ def _gamma_bracket(
         # frequency): when the bound is the minimum, this one norm closes the bracket
         _, b_pointwise = _row_values(problem, coefficients, performance_row, robustness_row,
                                      w0, binding)
-        slope = 1.0 - b_pointwise**2
-        eps = PROBE_SAFETY * NORM_EXCESS / slope if slope > 0.0 else math.inf
+        eps = _probe_margin(NORM_EXCESS, 1.0 - b_pointwise**2)
         # only where that closes the bracket: a flatter f is better bracketed by the
         # chord and the probe, whose margin uses the norm's measured excess
         u = u_upper * (1.0 - eps) if eps <= 2.0 * tolerance else u_upper
@@ -858,12 +858,19 @@ def _gamma_bracket(
         # u_upper (1 - eps), eps chosen from the local slope 1 - |B|^2 of f at the
         # binding frequency so that f(u) <= 1 holds there, when that lower end would
         # be higher than the chord's; then the bracket is reported
-        slope = 1.0 - b**2
-        eps = PROBE_SAFETY * (f - 1.0) / slope if slope > 0.0 else math.inf
+        eps = _probe_margin(f - 1.0, 1.0 - b**2)
         if not (0.0 < eps < 1.0 and u_upper * (1.0 - eps) > u_lower):
             break
         u, probed = u_upper * (1.0 - eps), True
     return math.sqrt(u_lower), math.sqrt(u_upper), binding * w0
+
+
+def _probe_margin(excess: float, slope: float) -> float:
+    """The relative distance below an upper bound on u* at which f(u) <= 1 holds with
+    a computed f that may exceed its true value by ``excess``: ``PROBE_SAFETY`` times
+    the excess over ``slope`` = 1 - |B|^2 at the binding frequency (the slope of f in
+    u, relative to u); inf where the slope is not positive."""
+    return PROBE_SAFETY * excess / slope if slope > 0.0 else math.inf
 
 
 def _check_stacked_norm(problem: StackedProblem, u: float, value: float,

@@ -262,9 +262,8 @@ def shortfall_cuts(problem: StackedProblem, candidate: ScaledFilter, grid: NDArr
 
     Returns (the evaluator's finite binding frequencies, with a decade and
     ``FAR_CUT_FACTOR`` beyond ``grid`` for a binding limit at infinite frequency; the
-    minima of the fine windows around
-    the base grid's minima, ``ratios`` being the candidate's on ``grid``, that fall
-    below the threshold).
+    minima of the fine windows around the base grid's minima, ``ratios`` being the
+    candidate's on ``grid``, that fall below the threshold).
     """
     centres = local_minima(ratios, np.inf, settings.max_added)
     window_w, window_r = window_minima(problem, candidate, grid, centres, settings.cone_form)

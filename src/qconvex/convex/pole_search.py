@@ -319,8 +319,9 @@ class _Search:
 
     def _cuts(self, point: _Point, binding: list[float]) -> NDArray:
         """Frequencies to add after a verification fell short, as the fixed-pole design
-        adds them: the binding frequency (a decade beyond the base grid for the limit at
-        infinite frequency) and the minima of the fine windows around the base grid's
+        adds them (:func:`.certificate.shortfall_cuts`): the binding frequency (a decade
+        and ``FAR_CUT_FACTOR`` beyond the base grid for the limit at infinite
+        frequency) and the minima of the fine windows around the base grid's
         minima that fall below the gridded gamma, each with close neighbours (a cut at
         the dip alone lets the next solve move the dip beside it; on a flat band it
         moves anyway, which :meth:`verify` stops).
