@@ -18,6 +18,26 @@ def test_demo_prints_a_verified_table_and_writes_the_figure(tmp_path, capsys):
     assert figure.stat().st_size > 10_000
 
 
+def test_demo_designs_in_workers_equal_the_designs_in_this_process():
+    from qconvex.cli import demo_designs
+    methods = ["binomial", "butterworth"]
+    serial, serial_failures = demo_designs("hdd_fpw", [0, 1], methods, progress=False,
+                                           max_workers=1)
+    pooled, pooled_failures = demo_designs("hdd_fpw", [0, 1], methods, progress=False,
+                                           max_workers=2)
+    assert serial_failures == pooled_failures == []
+    # the same order (q, then method) and the same filters bit for bit
+    assert [(d.method, d.structure) for d in pooled] == [(d.method, d.structure) for d in serial]
+    for one, other in zip(serial, pooled):
+        assert one.gamma == other.gamma
+        assert one.coefficients.denominator.tolist() == other.coefficients.denominator.tolist()
+
+
+def test_demo_rejects_a_worker_count_below_one(tmp_path, capsys):
+    assert main(["demo", "--output", str(tmp_path), "--workers", "0"]) == 2
+    assert "max_workers must be >= 1" in capsys.readouterr().err
+
+
 def test_demo_rejects_an_unknown_method(tmp_path, capsys):
     assert main(["demo", "--output", str(tmp_path), "--methods", "magic"]) == 2
     assert "unknown method(s) ['magic']" in capsys.readouterr().err

@@ -23,6 +23,8 @@ Progress bars go to stderr, only when it is a terminal and ``--quiet`` is not gi
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
+import os
 import sys
 import time
 from pathlib import Path
@@ -36,6 +38,7 @@ from .plotting import plot_design_grid
 from .progress import ProgressBar
 from .results import Design
 from .structure import Structure
+from .workers import stop_pool, submit, worker_pool
 
 __all__ = ["main", "demo_designs", "format_table", "EXIT_OK", "EXIT_NO_DESIGN", "EXIT_USAGE",
            "EXIT_INTERRUPTED"]
@@ -62,26 +65,55 @@ def demo_structure(method: str, relative_degree: int, internal_model_order: int)
     return Structure(k + q + extra, k, q)
 
 
+def _demo_job(job: tuple[str, int, str]) -> Design | str:
+    """One design of the demo, (case, q, method): the Design, or its failure as text."""
+    case_name, q, method = job
+    case = load_case(case_name)
+    structure = demo_structure(method, case.relative_degree, q)
+    try:
+        return design(case.inner_loop_problem(q), structure, method=method)
+    except QconvexError as error:
+        return f"{method} {structure}: {type(error).__name__}: {error}"
+
+
 def demo_designs(case_name: str, orders: Sequence[int], methods: Sequence[str],
-                 progress: bool | None = None) -> tuple[list[Design], list[str]]:
+                 progress: bool | None = None, max_workers: int | None = None
+                 ) -> tuple[list[Design], list[str]]:
     """Design every method for every q; return the designs and the failures (as text).
 
-    ``progress`` draws a bar on stderr (default: only when stderr is a terminal).
+    The designs are independent and deterministic: they run in ``max_workers`` worker
+    processes (default: all cores; 1 runs them in this process, one after the other),
+    and the lists come in the same order either way (q, then method).  The largest q
+    is submitted first, since its designs take longest.  ``progress`` draws a bar on
+    stderr (default: only when stderr is a terminal).
     """
-    case = load_case(case_name)
-    designs: list[Design] = []
-    failures: list[str] = []
-    with ProgressBar(len(orders) * len(methods), "demo", enabled=progress) as bar:
-        for q in orders:
-            problem = case.inner_loop_problem(q)
-            for method in methods:
-                structure = demo_structure(method, case.relative_degree, q)
-                try:
-                    designs.append(design(problem, structure, method=method))
-                except QconvexError as error:
-                    failures.append(f"{method} {structure}: {type(error).__name__}: {error}")
-                bar.update(f"{method} q={q}")
-    return designs, failures
+    if max_workers is not None and max_workers < 1:
+        raise InvalidOptionError(f"max_workers must be >= 1 (1 runs the designs in this "
+                                 f"process), got {max_workers!r}")
+    jobs = [(case_name, q, method) for q in orders for method in methods]
+    workers = min(max_workers or os.cpu_count() or 1, len(jobs))
+    outcomes: dict[int, Design | str] = {}
+    with ProgressBar(len(jobs), "demo", enabled=progress) as bar:
+        if workers <= 1:
+            for index, job in enumerate(jobs):
+                outcomes[index] = _demo_job(job)
+                bar.update(f"{job[2]} q={job[1]}")
+        else:
+            pool = worker_pool(workers)
+            try:
+                order = sorted(range(len(jobs)), key=lambda index: -jobs[index][1])
+                futures = {submit(pool, _demo_job, jobs[index]): index for index in order}
+                for future in concurrent.futures.as_completed(futures):
+                    index = futures[future]
+                    outcomes[index] = future.result()
+                    bar.update(f"{jobs[index][2]} q={jobs[index][1]}")
+            except BaseException:
+                stop_pool(pool)
+                raise
+            pool.shutdown(wait=True)
+    ordered = [outcomes[index] for index in range(len(jobs))]
+    return ([item for item in ordered if isinstance(item, Design)],
+            [item for item in ordered if isinstance(item, str)])
 
 
 #: Footnote of a table row whose filter has another order than the one asked.
@@ -142,7 +174,8 @@ def _demo(args: argparse.Namespace) -> int:
     print(f"qconvex demo: {case.title}")
     print(f"problem (29) with W_C = {case.performance_margin:g} (w_s/s)^(q+1), W_TD from (23); "
           f"relative degree k = {case.relative_degree}\n", flush=True)
-    designs, failures = demo_designs(args.case, orders, methods, progress=_progress(args))
+    designs, failures = demo_designs(args.case, orders, methods, progress=_progress(args),
+                                     max_workers=args.workers)
     print(format_table(designs))
     for failure in failures:
         print(f"failed: {failure}")
@@ -269,6 +302,8 @@ def build_parser() -> argparse.ArgumentParser:
                       metavar="Q", help="internal-model orders q to design for")
     demo.add_argument("--methods", nargs="+", default=None, metavar="METHOD",
                       help=f"methods to run (default: all of {list(available_methods())})")
+    demo.add_argument("--workers", type=int, default=None,
+                      help="worker processes (default: all cores; 1 runs in this process)")
     demo.add_argument("--quiet", action="store_true", help="no progress bar")
     demo.set_defaults(handler=_demo)
     one = commands.add_parser("design", help="one design from a TOML spec file")
