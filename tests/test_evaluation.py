@@ -597,3 +597,41 @@ def test_refined_bound_finds_the_valley_beside_the_peak_of_the_robustness_row(n:
     assert result.gamma <= bound <= result.gamma_upper * (1.0 + 1e-9)
     coarse = gridded_gamma(problem, f, np.logspace(0, 3, 31))
     assert coarse > result.gamma * (1.0 + 1e-4)
+
+
+@pytest.mark.parametrize("closed_loop", [False, True])
+@pytest.mark.parametrize("case, q, family", [("two_inertia_joint", 1, "binomial"),
+                                             ("hdd_nss_v1", 2, "butterworth"),
+                                             ("hdd_fpw", 0, "bessel"),
+                                             ("rotary_flexible_link", 2, "binomial")])
+def test_shared_state_stacked_realisation_is_the_stacked_rows(case, q, family, closed_loop) -> None:
+    """The column [W_A (1 - Q); W_B Q + c] with the filter's states shared has the
+    transfer matrix of the rows evaluated exactly (polynomials, no state space), with n
+    states fewer than the two row realisations stacked."""
+    from qconvex.cases import load_case
+    from qconvex.compare import closed_loop_problem_of
+    from qconvex.evaluation import (_performance_realization, _robustness_realization,
+                                    _sensitivity_zeros, _stacked_realization)
+    from qconvex.families import classical_filter
+    from qconvex.qfilter import as_filter_coefficients
+    from qconvex.realization import stack_outputs
+    problem = closed_loop_problem_of(case, q).rows if closed_loop else \
+        load_case(case).inner_loop_problem(q)
+    corners = problem.characteristic_frequencies()
+    bandwidth = float(np.sqrt(corners[0] * corners[-1]))
+    coefficients = as_filter_coefficients(classical_filter(family, Structure(2 + q, 2, q), bandwidth))
+    w0, j0 = coefficients.frequency_scale, _sensitivity_zeros(coefficients)
+    joint = _stacked_realization(problem, coefficients, w0, j0)
+    stacked = stack_outputs([_performance_realization(problem.performance, coefficients, w0, j0),
+                             _robustness_realization(problem, coefficients, w0)])
+    assert joint.n_states == stacked.n_states - coefficients.order
+    omega = np.unique(np.concatenate([np.logspace(np.log10(corners[0]) - 2,
+                                                  np.log10(corners[-1]) + 2, 200),
+                                      np.abs(coefficients.poles())]))
+    exact = np.stack(stacked_responses(problem, coefficients, omega), axis=1)
+    response = joint.frequency_response(1j * omega / w0)[:, :, 0]
+    # both rows to the accuracy of a solve with the realisation (well scaled: s' = s / w0);
+    # the bound is set by the closed-loop row W_B Q + c, which cancels W_B Q against c
+    # far below the band (measured: 2e-10 relative at 0.006 rad/s on the joint, q = 1,
+    # and 8e-11 with the two row realisations stacked; 6e-12 at most on (29))
+    np.testing.assert_allclose(response, exact, rtol=1e-9, atol=1e-12 * np.abs(exact).max())

@@ -26,7 +26,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import polynomial
 
-__all__ = ["Realization", "companion", "zpk_cascade", "series", "parallel", "stack_outputs"]
+__all__ = ["Realization", "companion", "companion_outputs", "zpk_cascade", "series", "parallel",
+           "stack_outputs", "weighted_outputs", "add_to_output"]
 
 
 @dataclass(frozen=True)
@@ -175,6 +176,102 @@ def _from_roots(roots: Sequence[complex]) -> NDArray[np.float64]:
         root = 0.5 * (roots[0] + np.conj(roots[1]))  # exactly conjugate pair
         return np.array([abs(root) ** 2, -2.0 * root.real, 1.0])
     return np.real(np.poly(np.asarray(roots, dtype=complex)))[::-1].copy()
+
+
+def companion_outputs(numerators: Sequence[ArrayLike], denominator: ArrayLike) -> Realization:
+    """Balanced companion realisation of a column of ratios with one denominator.
+
+    Parameters
+    ----------
+    numerators : sequence of array_like
+        Ascending coefficients of each output's numerator (each proper).
+    denominator : array_like
+        Ascending coefficients of the common denominator.
+
+    Returns
+    -------
+    Realization
+        One input, ``len(numerators)`` outputs, deg(denominator) states: the A and B
+        of :func:`companion`, one row of C and D per numerator (balanced together).
+
+    Examples
+    --------
+    >>> both = companion_outputs([[1.0], [0.0, 1.0]], [2.0, 3.0, 1.0])
+    >>> both.n_states, both.c.shape
+    (2, (2, 2))
+    """
+    den = polynomial.trim(denominator)
+    n = den.size - 1
+    lead = den[-1]
+    alpha = den[:-1] / lead
+    c_rows, d_rows = [], []
+    for numerator in numerators:
+        num = polynomial.trim(numerator)
+        if num.size - 1 > n:
+            raise ValueError(
+                f"improper ratio: numerator degree {num.size - 1} > denominator degree {n}")
+        beta = np.zeros(n + 1)
+        beta[: num.size] = num / lead
+        c_rows.append(beta[:n] - beta[n] * alpha)
+        d_rows.append(beta[n])
+    if n == 0:
+        return Realization(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((len(numerators), 0)),
+                           np.array(d_rows).reshape(-1, 1))
+    a = np.zeros((n, n))
+    a[:-1, 1:] = np.eye(n - 1)
+    a[-1, :] = -alpha
+    b = np.zeros((n, 1))
+    b[-1, 0] = 1.0
+    a, b, c = _balance(a, b, np.array(c_rows))
+    return Realization(a, b, c, np.array(d_rows).reshape(-1, 1))
+
+
+def weighted_outputs(system: Realization, weights: Sequence[Realization]) -> Realization:
+    """Realisation of diag(W_1, W_2, ...) G: output i of ``system`` through SISO W_i.
+
+    The states of ``system`` come first, then those of each weight; a column G of
+    ratios with one denominator (:func:`companion_outputs`) keeps its states shared,
+    where stacking whole rows (:func:`stack_outputs`) would repeat them once per row.
+    """
+    if len(weights) != system.c.shape[0]:
+        raise ValueError(f"{len(weights)} weights for a system with {system.c.shape[0]} outputs")
+    n0 = system.n_states
+    sizes = [weight.n_states for weight in weights]
+    total = n0 + sum(sizes)
+    a = np.zeros((total, total))
+    a[:n0, :n0] = system.a
+    b = np.zeros((total, system.b.shape[1]))
+    b[:n0] = system.b
+    c = np.zeros((len(weights), total))
+    d = np.zeros((len(weights), system.d.shape[1]))
+    start = n0
+    for index, weight in enumerate(weights):
+        stop = start + weight.n_states
+        row_c, row_d = system.c[index:index + 1], system.d[index:index + 1]
+        a[start:stop, :n0] = weight.b @ row_c
+        a[start:stop, start:stop] = weight.a
+        b[start:stop] = weight.b @ row_d
+        c[index, :n0] = (weight.d @ row_c)[0]
+        c[index, start:stop] = weight.c[0]
+        d[index] = (weight.d @ row_d)[0]
+        start = stop
+    return Realization(a, b, c, d)
+
+
+def add_to_output(system: Realization, block: Realization, index: int) -> Realization:
+    """Realisation of G + e_index H: the SISO ``block`` H added to output ``index`` of
+    ``system`` (a parallel branch from the same input; its states are appended)."""
+    n1, n2 = system.n_states, block.n_states
+    a = np.zeros((n1 + n2, n1 + n2))
+    a[:n1, :n1] = system.a
+    a[n1:, n1:] = block.a
+    b = np.vstack([system.b, block.b])
+    c = np.zeros((system.c.shape[0], n1 + n2))
+    c[:, :n1] = system.c
+    c[index, n1:] = block.c[0]
+    d = system.d.copy()
+    d[index] += block.d[0]
+    return Realization(a, b, c, d)
 
 
 def _pair_sections(
