@@ -519,7 +519,11 @@ def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: floa
     sensitivity_norm = hinf_norm(coefficients.sensitivity_realization(w0, 0)).value \
         if peaks else math.nan
 
-    robustness_row = _robustness_realization(problem, coefficients, w0)
+    # the rows' parts are realised once: each row, and the column of the stacked norms
+    denominator = polynomial.scale_variable(coefficients.denominator, w0)
+    robustness_parts = _robustness_parts(problem, coefficients, w0)
+    offset = _offset_realization(problem, w0)
+    robustness_row = _row(robustness_parts, denominator, offset)
     robustness = hinf_norm(robustness_row)
     robustness_peak = robustness.peak_frequency * w0
     r = performance_weight.integrators
@@ -536,7 +540,8 @@ def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: floa
                      f"{j0} zeros at s = 0: {problem.ROW_LABELS[0]} is unbounded"),
             **common,
         )
-    performance_row = _performance_realization(performance_weight, coefficients, w0, j0)
+    performance_parts = _performance_parts(performance_weight, coefficients, w0, j0)
+    performance_row = _row(performance_parts, denominator)
     performance = hinf_norm(performance_row)
     performance_peak = performance.peak_frequency * w0
     if robustness.value >= 1.0:
@@ -555,7 +560,7 @@ def _evaluate_stacked(problem: StackedProblem, q_filter: object, tolerance: floa
     bound = None if samples is None else _refined_grid_gamma(problem, coefficients, *samples)
     lower, upper, binding = _gamma_bracket(
         problem, coefficients, performance_row, robustness_row,
-        _stacked_realization(problem, coefficients, w0, j0), w0,
+        _column(performance_parts, robustness_parts, denominator, offset), w0,
         performance.value, performance.peak_frequency, robustness.value,
         tolerance, max_iterations, bound, samples,
     )
@@ -724,12 +729,47 @@ def _robustness_parts(problem: StackedProblem, coefficients: FilterCoefficients,
     return weight.realization(w0, extra_poles=extra), numerator
 
 
-def _robustness_offset(problem: StackedProblem) -> RationalWeight | None:
-    """The constant row part c of W_B Q + c (proper), or None."""
+def _offset_realization(problem: StackedProblem, w0: float) -> Realization | None:
+    """The constant row part c of W_B Q + c (proper) in s', or None."""
     offset = problem.robustness_offset
-    if offset is not None:
-        assert isinstance(offset, RationalWeight) and offset.excess <= 0
-    return offset
+    if offset is None:
+        return None
+    assert isinstance(offset, RationalWeight) and offset.excess <= 0
+    return offset.realization(w0)
+
+
+def _performance_parts(weight: RationalWeight, coefficients: FilterCoefficients, w0: float,
+                       j0: int) -> tuple[Realization, NDArray[np.float64]]:
+    """(W_C s^j0 made proper, the numerator R (s' + 1)^e in s'): the two parts of the
+    W_C (1 - Q) row of :func:`_performance_realization`."""
+    weight_part, extra = weight.power_realization(w0, j0)
+    reduced = polynomial.scale_variable(coefficients.sensitivity_numerator()[j0:], w0)
+    return weight_part, np.convolve(reduced, _binomial_row(extra))
+
+
+def _row(parts: tuple[Realization, NDArray[np.float64]], denominator: NDArray[np.float64],
+         offset: Realization | None = None) -> Realization:
+    """One row from its parts: the weight part, then numerator / denominator in
+    companion form, and ``offset`` in parallel."""
+    weight_part, numerator = parts
+    row = series([weight_part, companion(numerator, denominator)])
+    return row if offset is None else parallel(row, offset)
+
+
+def _column(performance: tuple[Realization, NDArray[np.float64]],
+            robustness: tuple[Realization, NDArray[np.float64]], denominator: NDArray[np.float64],
+            offset: Realization | None = None) -> Realization:
+    """The column [W_A (1 - Q); W_B Q + c] from the rows' parts with the filter's states
+    shared: the two numerators over the denominator as one companion form with two
+    outputs, each followed by its weight part, and ``offset`` in parallel on the second.
+
+    The same transfer matrix as stacking the two rows, with n states fewer (the
+    denominator N is realised once): measured on the 60 benchmark evaluations of (29),
+    16.8 against 11.3 states and 2.66 against 1.67 ms per stacked norm.
+    """
+    column = companion_outputs([performance[1], robustness[1]], denominator)
+    joint = weighted_outputs(column, [performance[0], robustness[0]])
+    return joint if offset is None else add_to_output(joint, offset, 1)
 
 
 def _robustness_realization(
@@ -740,20 +780,9 @@ def _robustness_realization(
     W_B gets e poles at s' = -1 and Q the numerator factor (s' + 1)^e; a constant
     row part c (proper) is added in parallel.
     """
-    weight_part, numerator = _robustness_parts(problem, coefficients, w0)
-    row = series([weight_part,
-                  companion(numerator, polynomial.scale_variable(coefficients.denominator, w0))])
-    offset = _robustness_offset(problem)
-    return row if offset is None else parallel(row, offset.realization(w0))
-
-
-def _performance_parts(weight: RationalWeight, coefficients: FilterCoefficients, w0: float,
-                       j0: int) -> tuple[Realization, NDArray[np.float64]]:
-    """(W_C s^j0 made proper, the numerator R (s' + 1)^e in s'): the two parts of the
-    W_C (1 - Q) row of :func:`_performance_realization`."""
-    weight_part, extra = weight.power_realization(w0, j0)
-    reduced = polynomial.scale_variable(coefficients.sensitivity_numerator()[j0:], w0)
-    return weight_part, np.convolve(reduced, _binomial_row(extra))
+    return _row(_robustness_parts(problem, coefficients, w0),
+                polynomial.scale_variable(coefficients.denominator, w0),
+                _offset_realization(problem, w0))
 
 
 def _performance_realization(
@@ -771,31 +800,20 @@ def _performance_realization(
     When W_C s^j0 is improper (a biproper W_C with integrators) it gets e poles at
     s' = -1 and R / N the factor (s' + 1)^e, as the W_TD Q row does.
     """
-    weight_part, numerator = _performance_parts(weight, coefficients, w0, j0)
-    filter_part = companion(numerator, polynomial.scale_variable(coefficients.denominator, w0))
-    return series([weight_part, filter_part])
+    return _row(_performance_parts(weight, coefficients, w0, j0),
+                polynomial.scale_variable(coefficients.denominator, w0))
 
 
 def _stacked_realization(problem: StackedProblem, coefficients: FilterCoefficients, w0: float,
                          j0: int) -> Realization:
     """Realisation in s' of the column [W_A (1 - Q); W_B Q + c] with the filter's states
-    shared: the two ratios R / N and M / N of the rows (:func:`_performance_parts`,
-    :func:`_robustness_parts`) as one companion form with two outputs, each followed by
-    its weight part, and c in parallel on the second output.
-
-    The same transfer matrix as stacking the two row realisations, with n states
-    fewer (the denominator N is realised once): measured on the 60 benchmark
-    evaluations of (29), the stacked norm took 3.8 ms on 2n + weights states.
-    """
+    shared (:func:`_column`)."""
     performance = problem.performance
     assert isinstance(performance, RationalWeight)
-    performance_part, performance_numerator = _performance_parts(performance, coefficients, w0, j0)
-    robustness_part, robustness_numerator = _robustness_parts(problem, coefficients, w0)
-    column = companion_outputs([performance_numerator, robustness_numerator],
-                               polynomial.scale_variable(coefficients.denominator, w0))
-    joint = weighted_outputs(column, [performance_part, robustness_part])
-    offset = _robustness_offset(problem)
-    return joint if offset is None else add_to_output(joint, offset.realization(w0), 1)
+    return _column(_performance_parts(performance, coefficients, w0, j0),
+                   _robustness_parts(problem, coefficients, w0),
+                   polynomial.scale_variable(coefficients.denominator, w0),
+                   _offset_realization(problem, w0))
 
 
 def _binomial_row(power: int) -> NDArray[np.float64]:
@@ -837,7 +855,7 @@ def _gamma_bracket(
     """Bracket u* = gamma*^2 by Newton steps from above and chords from below.
 
     ``stacked_rows`` realises the column [A; B] of the two rows
-    (:func:`_stacked_realization`); its first output is scaled by sqrt(u) for each
+    (:func:`_column`); its first output is scaled by sqrt(u) for each
     stacked norm.
 
     ``pointwise`` = (gamma, frequency in rad/s): a pointwise value of the gamma of
