@@ -118,11 +118,12 @@ def hinf_norm(system: Realization, tol: float = NORM_TOLERANCE) -> NormResult:
     value, frequency = _ab13dd(system, tol)
     if not math.isfinite(value):
         value, frequency = _beyond_ab13dd(system, tol)
-    value, frequency = _check_peak(system, value, frequency, tol)
+    value, frequency, evaluated = _check_peak(system, value, frequency, tol)
     # AB13DD may report a finite frequency when the supremum is the limit at
     # infinite frequency (seen for s/(s+1): frequency 0).  Check the reported
-    # frequency against the norm and fall back to infinity when D attains it.
-    attained = _gain(system, frequency) if np.isfinite(frequency) else value
+    # frequency against the norm and fall back to infinity when D attains it (a
+    # value the check evaluated at its frequency is attained there already).
+    attained = _gain(system, frequency) if np.isfinite(frequency) and not evaluated else value
     if attained < value * (1.0 - 1e3 * tol):
         feedthrough = float(np.linalg.svd(system.d, compute_uv=False)[0])
         if feedthrough >= value * (1.0 - 1e3 * tol):
@@ -179,8 +180,12 @@ def _beyond_ab13dd(system: Realization, tol: float) -> tuple[float, float]:
     return 0.0, 0.0
 
 
-def _check_peak(system: Realization, value: float, frequency: float, tol: float) -> tuple[float, float]:
+def _check_peak(system: Realization, value: float, frequency: float, tol: float
+                ) -> tuple[float, float, bool]:
     """Guard against AB13DD stopping below the true peak; return the improved value.
+
+    Returns (value, frequency, whether the value is a gain evaluated at that frequency
+    here, rather than AB13DD's own figure).
 
     Measured with slycot 0.7.1: for 1 - Q of the binomial filter in Omega(5, 3, 2)
     (w_b = 30 rad/s) AB13DD returns sigma_max(D) = 1 although |1 - Q| peaks at 1.953
@@ -224,8 +229,9 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
     # its frequency to its accuracy, and the sampled maximum whose neighbours enclose
     # that frequency is the same peak
     resolved = 0.0 < frequency < math.inf and not gains[best] > value
+    evaluated = False
     if gains[best] > value:
-        value, frequency = float(gains[best]), float(candidates[best])
+        value, frequency, evaluated = float(gains[best]), float(candidates[best]), True
     # Every other local maximum of the sampled gain near the best is polished (one
     # batched search), and so is the best sample when AB13DD's answer fell below it:
     # the level-set step below cannot be trusted to find a second peak when the
@@ -244,9 +250,9 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
         peaks, polished = _polish_many(system, starts, tol)
         top = int(np.argmax(peaks))
         if peaks[top] > value:
-            value, frequency = float(peaks[top]), float(polished[top])
+            value, frequency, evaluated = float(peaks[top]), float(polished[top]), True
     if d_norm > value:
-        value, frequency = d_norm, math.inf
+        value, frequency, evaluated = d_norm, math.inf, False
     # A level just above sigma_max(D) makes the Hamiltonian ill-conditioned (its
     # R = D^T D - level^2 I is nearly singular): there a coarse level comes first.
     # Elsewhere both levels are conditioned alike and the requested one suffices.
@@ -264,15 +270,16 @@ def _check_peak(system: Realization, value: float, frequency: float, tol: float)
                 # up to rounding (near-axis eigenvalues of a flat peak), and is kept
                 # when it is above it
                 if gains[best] > value:
-                    value, frequency = float(gains[best]), float(points[best])
+                    value, frequency, evaluated = float(gains[best]), float(points[best]), True
                 break
             value, frequency, stepped = float(gains[best]), float(points[best]), True
+            evaluated = True
     if stepped and 0.0 < frequency < math.inf and frequency not in polished:
         # a peak the level-set steps found is polished too
         peaks, wheres = _polish_many(system, np.array([frequency]), tol)
         if peaks[0] > value:
             value, frequency = float(peaks[0]), float(wheres[0])
-    return value, frequency
+    return value, frequency, evaluated
 
 
 def _polish(system: Realization, frequency: float, tol: float) -> tuple[float, float]:
