@@ -103,3 +103,22 @@ def test_every_gamma_is_a_fraction_of_the_certified_limits_of_29_and_20():
     # the limit of (20) is the best filter for the whole loop: no route beats it
     assert rows["limit (20)"].fraction_20 >= rows["socp (20) direct"].fraction_20
     assert "/limit (20)" in result.to_markdown()
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_figures_drawn_while_the_designs_run_are_the_groups_figures(tmp_path, workers):
+    """compare(figures=...) draws each (case, q) figure once its rows are in (in a
+    worker when there are several), with the same rows as a comparison without."""
+    cheap = CHEAP[:2]
+    drawn = compare(["two_inertia_joint", "hdd_fpw"], [0, 1], cheap, max_workers=workers,
+                    figures=tmp_path / "figures")
+    plain = compare(["two_inertia_joint", "hdd_fpw"], [0, 1], cheap, max_workers=1)
+    assert [row.gamma_29 for row in drawn.rows] == [row.gamma_29 for row in plain.rows]
+    expected = [tmp_path / "figures" / f"{case}_q{q}.png"
+                for case in ("two_inertia_joint", "hdd_fpw") for q in (0, 1)]
+    assert list(drawn.figure_paths) == expected
+    assert all(path.stat().st_size > 20_000 for path in expected)
+    assert plain.figure_paths == ()
+    # write(..., figures=False) leaves them to compare
+    written = drawn.write(tmp_path, figures=False)
+    assert [path.name for path in written] == ["comparison.md", "comparison.csv", "comparison.json"]

@@ -283,8 +283,8 @@ def _compare(args: argparse.Namespace) -> int:
     result = compare(cases, args.internal_model_orders, variants, order_offset=args.order_offset,
                      time_limit=args.time_limit, plant_family=args.plant_family,
                      max_workers=args.workers, progress=None if args.quiet else print,
-                     progress_bar=_progress(args))
-    paths = result.write(args.output)
+                     progress_bar=_progress(args), figures=Path(args.output) / "figures")
+    paths = result.write(args.output, figures=False) + list(result.figure_paths)
     print("\n" + result.to_markdown())
     print("\n".join(f"wrote {path}" for path in paths))
     print(f"compare finished in {time.perf_counter() - started:.1f} s")

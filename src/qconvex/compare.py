@@ -425,6 +425,8 @@ class Comparison:
     """
 
     rows: tuple[ComparisonRow, ...]
+    #: The figures :func:`compare` drew while it ran (``figures=``), one per (case, q).
+    figure_paths: tuple[Path, ...] = ()
 
     def groups(self) -> list[tuple[str, int, list[ComparisonRow]]]:
         """Rows grouped by (case, q), in order."""
@@ -471,25 +473,31 @@ class Comparison:
         """Write one PNG per (case, q) and return the paths (see :func:`plot_comparison`)."""
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
-        paths = []
-        for case, q, rows in self.groups():
-            # the limits' full-order filters are yardsticks, not designs to compare
-            figure = plot_comparison(case, q, [row for row in rows if row.succeeded and not row.limit_of],
-                                     units=units)
-            path = directory / f"{case}_q{q}.png"
-            figure.savefig(path, dpi=110)
-            paths.append(path)
-        return paths
+        return [_draw_group((case, q, tuple(rows), str(directory), units))
+                for case, q, rows in self.groups()]
 
-    def write(self, directory: str | Path) -> list[Path]:
-        """Write comparison.md, comparison.csv, comparison.json and the figures."""
+    def write(self, directory: str | Path, figures: bool = True) -> list[Path]:
+        """Write comparison.md, comparison.csv, comparison.json and (``figures``) the
+        figures into ``directory``/figures; returns the paths written."""
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         written = [directory / "comparison.md", directory / "comparison.csv", directory / "comparison.json"]
         _write(self.to_markdown(), written[0])
         self.to_csv(written[1])
         self.to_json(written[2])
-        return written + self.figures(directory / "figures")
+        return written + (self.figures(directory / "figures") if figures else [])
+
+
+def _draw_group(item: tuple[str, int, tuple[ComparisonRow, ...], str, str]) -> Path:
+    """Draw and save the figure of one (case, q): item = (case, q, its rows, directory,
+    units); returns the path.  The limits' full-order filters are yardsticks, not
+    designs to compare, and are left out."""
+    case, q, rows, directory, units = item
+    figure = plot_comparison(case, q, [row for row in rows if row.succeeded and not row.limit_of],
+                             units=units)
+    path = Path(directory) / f"{case}_q{q}.png"
+    figure.savefig(path, dpi=110)
+    return path
 
 
 def _write(text: str, path: str | Path | None) -> str:
@@ -509,6 +517,7 @@ def compare(
     max_workers: int | None = None,
     progress: Callable[[str], None] | None = None,
     progress_bar: bool | None = None,
+    figures: str | Path | None = None,
 ) -> Comparison:
     """Run every variant on every case and q, in parallel, and collect the rows.
 
@@ -532,6 +541,12 @@ def compare(
         Called with one line of text per finished design.
     progress_bar : bool, optional
         Draw a progress bar on stderr (default: only when stderr is a terminal).
+    figures : str or Path, optional
+        A directory for one figure per (case, q) (:func:`plot_comparison`), each drawn
+        as soon as the designs of its group are done: in a worker, ahead of the
+        designs not started yet, so that drawing overlaps the designs instead of
+        following them (measured: 0.9 s a figure, 9 s for ``--case all``).  The paths
+        are in :attr:`Comparison.figure_paths`.
 
     Returns
     -------
@@ -559,21 +574,78 @@ def compare(
             # print goes through the bar, so that lines and bar do not interleave
             (bar.write if progress is print else progress)(line)
 
+    # the figure of a (case, q) is drawn once all its rows are in
+    group_sizes: dict[tuple[str, int], int] = {}
+    for job in jobs:
+        key = (job.case, job.internal_model_order)
+        group_sizes[key] = group_sizes.get(key, 0) + 1
+    group_rows: dict[tuple[str, int], list[tuple[int, ComparisonRow]]] = {}
+    drawn: list[Path] = []
+    directory = None if figures is None else Path(figures)
+    if directory is not None:
+        directory.mkdir(parents=True, exist_ok=True)
+
+    def finished_group(job: ComparisonJob, row: ComparisonRow) -> tuple | None:
+        """The figure job of the row's group when this row completes it, else None."""
+        key = (job.case, job.internal_model_order)
+        group_rows.setdefault(key, []).append((job.index, row))
+        if directory is None or len(group_rows[key]) < group_sizes[key]:
+            return None
+        ordered = tuple(item for _, item in sorted(group_rows[key], key=lambda pair: pair[0]))
+        return (key[0], key[1], ordered, str(directory), "rad/s")
+
     with bar:
         if workers == 1:
             for job in jobs:
-                report(job, run_comparison_job(job))
+                row = run_comparison_job(job)
+                report(job, row)
+                figure_job = finished_group(job, row)
+                if figure_job is not None:
+                    drawn.append(_draw_group(figure_job))
         else:
             pool = worker_pool(workers)
             try:
-                futures = {submit(pool, run_comparison_job, job): job for job in jobs}
-                for future in concurrent.futures.as_completed(futures):
-                    report(futures[future], future.result())
+                # at most two designs per worker wait in the pool's queue, so that a
+                # group's figure, submitted when its last row is in, runs next
+                waiting = iter(jobs)
+                running: dict[concurrent.futures.Future, ComparisonJob | None] = {}
+
+                def top_up() -> None:
+                    while sum(job is not None for job in running.values()) < 2 * workers:
+                        job = next(waiting, None)
+                        if job is None:
+                            return
+                        running[submit(pool, run_comparison_job, job)] = job
+
+                top_up()
+                while running:
+                    done, _ = concurrent.futures.wait(
+                        running, return_when=concurrent.futures.FIRST_COMPLETED)
+                    for future in done:
+                        job = running.pop(future)
+                        if job is None:
+                            drawn.append(future.result())
+                            continue
+                        row = future.result()
+                        report(job, row)
+                        figure_job = finished_group(job, row)
+                        if figure_job is not None:
+                            running[submit(pool, _draw_group, figure_job)] = None
+                    top_up()
             except BaseException:
                 stop_pool(pool)
                 raise
             pool.shutdown(wait=True)
-    return Comparison(with_fractions([rows[index] for index in sorted(rows)]))
+    order = {(case, q): index for index, (case, q) in enumerate(group_sizes)}
+    drawn.sort(key=lambda path: order.get(_group_of(path), len(order)))
+    return Comparison(with_fractions([rows[index] for index in sorted(rows)]),
+                      figure_paths=tuple(drawn))
+
+
+def _group_of(path: Path) -> tuple[str, int]:
+    """(case, q) of a figure path written by :func:`_draw_group` ("{case}_q{q}.png")."""
+    case, _, q = path.stem.rpartition("_q")
+    return case, int(q)
 
 
 def with_fractions(rows: Sequence[ComparisonRow]) -> tuple[ComparisonRow, ...]:
