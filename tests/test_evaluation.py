@@ -574,6 +574,22 @@ def test_one_stacked_norm_when_the_pointwise_bound_is_the_minimum(monkeypatch, c
     assert dense * (1 - 2e-8) <= result.gamma <= dense * (1 + 1e-10)
 
 
+#: Fixed-pole SOCP filters of the two-inertia joint, Omega(n, 2, 1), q = 1:
+#: ``design(problem, Structure(n, 2, 1), "socp", poles="binomial", pole_updates=0)``
+#: on an AVX2 machine (binomial bandwidths 83.35 and 82.25 rad/s).  Stored, because the
+#: design's bandwidth search lands elsewhere under other BLAS kernels (Prescott: 81.97
+#: rad/s at n = 6, binding at 62 rad/s, away from the robustness peak).
+VALLEY_FILTERS = {
+    5: ([1.0, 0.05998958096931372, 0.0001625770328044935, 5.44741495322458e-06],
+        [1.0, 0.05998958096931372, 0.001439499929949538, 1.7270999520605848e-05,
+         1.0360800241623628e-07, 2.486160260007063e-10]),
+    6: ([1.0, 0.07294919050196529, 0.0009473420906908383, 7.5150104201446785e-06,
+         7.39308793530799e-08],
+        [1.0, 0.07294919050196529, 0.00221732683120501, 3.594493275882074e-05,
+         3.277692184254434e-07, 1.594033277039863e-09, 3.230095477590361e-12]),
+}
+
+
 @pytest.mark.parametrize("n", [5, 6])
 def test_refined_bound_finds_the_valley_beside_the_peak_of_the_robustness_row(n: int) -> None:
     """For fixed-pole SOCP filters of the two-inertia joint, Omega(n, 2, 1), gamma
@@ -583,12 +599,12 @@ def test_refined_bound_finds_the_valley_beside_the_peak_of_the_robustness_row(n:
     samples and a zoom in every basin, the refined pointwise bound is the certified
     gamma to the bracket's width (it is an upper bound, so it is never below it)."""
     import qconvex.evaluation as evaluation_module
-    from qconvex import design
     from qconvex.cases import load_case
+    from qconvex.qfilter import FilterCoefficients
 
     problem = load_case("two_inertia_joint").inner_loop_problem(1)
-    f = design(problem, Structure(n, 2, 1), method="socp", poles="binomial",
-               pole_updates=0).coefficients
+    f = FilterCoefficients(*(np.array(c) for c in VALLEY_FILTERS[n]))
+    assert (f.order, f.relative_degree, f.internal_model_order) == (n, 2, 1)
     result = evaluate(problem, f)
     assert abs(result.binding_frequency / result.robustness_peak_frequency - 1.0) < 0.01
     samples = evaluation_module._pointwise_samples(
