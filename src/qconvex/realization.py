@@ -97,28 +97,7 @@ def companion(numerator: ArrayLike, denominator: ArrayLike) -> Realization:
     zeros of C only if D = 0, which is why the callers cancel integrators and factor
     s^(q+1) out of 1 - Q before realising it.
     """
-    den = polynomial.trim(denominator)
-    num = polynomial.trim(numerator)
-    n = den.size - 1
-    if num.size - 1 > n:
-        raise ValueError(
-            f"improper ratio: numerator degree {num.size - 1} > denominator degree {n}"
-        )
-    lead = den[-1]
-    alpha = den[:-1] / lead
-    beta = np.zeros(n + 1)
-    beta[: num.size] = num / lead
-    d = np.array([[beta[n]]])
-    if n == 0:
-        return Realization(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), d)
-    a = np.zeros((n, n))
-    a[:-1, 1:] = np.eye(n - 1)
-    a[-1, :] = -alpha
-    b = np.zeros((n, 1))
-    b[-1, 0] = 1.0
-    c = (beta[:n] - beta[n] * alpha).reshape(1, n)
-    a, b, c = _balance(a, b, c)
-    return Realization(a, b, c, d)
+    return companion_outputs([numerator], denominator)
 
 
 def zpk_cascade(zeros: ArrayLike, poles: ArrayLike, gain: float) -> Realization:
