@@ -580,7 +580,7 @@ def compare(
         key = (job.case, job.internal_model_order)
         group_sizes[key] = group_sizes.get(key, 0) + 1
     group_rows: dict[tuple[str, int], list[tuple[int, ComparisonRow]]] = {}
-    drawn: list[Path] = []
+    drawn: dict[tuple[str, int], Path] = {}
     directory = None if figures is None else Path(figures)
     if directory is not None:
         directory.mkdir(parents=True, exist_ok=True)
@@ -601,51 +601,44 @@ def compare(
                 report(job, row)
                 figure_job = finished_group(job, row)
                 if figure_job is not None:
-                    drawn.append(_draw_group(figure_job))
+                    drawn[figure_job[:2]] = _draw_group(figure_job)
         else:
             pool = worker_pool(workers)
             try:
-                # at most two designs per worker wait in the pool's queue, so that a
+                # at most two designs per worker are submitted at a time, so that a
                 # group's figure, submitted when its last row is in, runs next
                 waiting = iter(jobs)
-                running: dict[concurrent.futures.Future, ComparisonJob | None] = {}
+                designs: dict[concurrent.futures.Future, ComparisonJob] = {}
+                drawings: dict[concurrent.futures.Future, tuple[str, int]] = {}
 
                 def top_up() -> None:
-                    while sum(job is not None for job in running.values()) < 2 * workers:
+                    while len(designs) < 2 * workers:
                         job = next(waiting, None)
                         if job is None:
                             return
-                        running[submit(pool, run_comparison_job, job)] = job
+                        designs[submit(pool, run_comparison_job, job)] = job
 
                 top_up()
-                while running:
+                while designs or drawings:
                     done, _ = concurrent.futures.wait(
-                        running, return_when=concurrent.futures.FIRST_COMPLETED)
+                        [*designs, *drawings], return_when=concurrent.futures.FIRST_COMPLETED)
                     for future in done:
-                        job = running.pop(future)
-                        if job is None:
-                            drawn.append(future.result())
+                        if future in drawings:
+                            drawn[drawings.pop(future)] = future.result()
                             continue
+                        job = designs.pop(future)
                         row = future.result()
                         report(job, row)
                         figure_job = finished_group(job, row)
                         if figure_job is not None:
-                            running[submit(pool, _draw_group, figure_job)] = None
+                            drawings[submit(pool, _draw_group, figure_job)] = figure_job[:2]
                     top_up()
             except BaseException:
                 stop_pool(pool)
                 raise
             pool.shutdown(wait=True)
-    order = {(case, q): index for index, (case, q) in enumerate(group_sizes)}
-    drawn.sort(key=lambda path: order.get(_group_of(path), len(order)))
     return Comparison(with_fractions([rows[index] for index in sorted(rows)]),
-                      figure_paths=tuple(drawn))
-
-
-def _group_of(path: Path) -> tuple[str, int]:
-    """(case, q) of a figure path written by :func:`_draw_group` ("{case}_q{q}.png")."""
-    case, _, q = path.stem.rpartition("_q")
-    return case, int(q)
+                      figure_paths=tuple(drawn[key] for key in group_sizes if key in drawn))
 
 
 def with_fractions(rows: Sequence[ComparisonRow]) -> tuple[ComparisonRow, ...]:
