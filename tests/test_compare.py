@@ -122,3 +122,16 @@ def test_figures_drawn_while_the_designs_run_are_the_groups_figures(tmp_path, wo
     # write(..., figures=False) leaves them to compare
     written = drawn.write(tmp_path, figures=False)
     assert [path.name for path in written] == ["comparison.md", "comparison.csv", "comparison.json"]
+
+
+def test_a_figure_that_cannot_be_drawn_leaves_the_rows(tmp_path, monkeypatch):
+    import qconvex.compare as compare_module
+
+    def broken(*args, **kwargs):
+        raise ValueError("no canvas")
+
+    monkeypatch.setattr(compare_module, "plot_comparison", broken)
+    with pytest.warns(RuntimeWarning, match="could not be drawn .*no canvas"):
+        result = compare(["two_inertia_joint"], [1], CHEAP[:1], max_workers=1,
+                         figures=tmp_path / "figures")
+    assert result.figure_paths == () and result.rows[0].succeeded

@@ -38,6 +38,7 @@ import json
 import math
 import os
 import time
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -601,7 +602,10 @@ def compare(
                 report(job, row)
                 figure_job = finished_group(job, row)
                 if figure_job is not None:
-                    drawn[figure_job[:2]] = _draw_group(figure_job)
+                    try:
+                        drawn[figure_job[:2]] = _draw_group(figure_job)
+                    except Exception as error:  # a figure is not worth the rows
+                        _figure_failed(figure_job[:2], error)
         else:
             pool = worker_pool(workers)
             try:
@@ -624,7 +628,11 @@ def compare(
                         [*designs, *drawings], return_when=concurrent.futures.FIRST_COMPLETED)
                     for future in done:
                         if future in drawings:
-                            drawn[drawings.pop(future)] = future.result()
+                            key = drawings.pop(future)
+                            try:
+                                drawn[key] = future.result()
+                            except Exception as error:  # a figure is not worth the rows
+                                _figure_failed(key, error)
                             continue
                         job = designs.pop(future)
                         row = future.result()
@@ -639,6 +647,13 @@ def compare(
             pool.shutdown(wait=True)
     return Comparison(with_fractions([rows[index] for index in sorted(rows)]),
                       figure_paths=tuple(drawn[key] for key in group_sizes if key in drawn))
+
+
+def _figure_failed(key: tuple[str, int], error: Exception) -> None:
+    """Warn that the figure of a (case, q) could not be drawn; the rows stand."""
+    warnings.warn(f"the figure of {key[0]}, q = {key[1]} could not be drawn "
+                  f"({type(error).__name__}: {error}); the rows are complete without it",
+                  RuntimeWarning, stacklevel=3)
 
 
 def with_fractions(rows: Sequence[ComparisonRow]) -> tuple[ComparisonRow, ...]:
