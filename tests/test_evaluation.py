@@ -626,8 +626,9 @@ def test_shared_state_stacked_realisation_is_the_stacked_rows(case, q, family, c
     states fewer than the two row realisations stacked."""
     from qconvex.cases import load_case
     from qconvex.compare import closed_loop_problem_of
-    from qconvex.evaluation import (_performance_realization, _robustness_realization,
-                                    _sensitivity_zeros, _stacked_realization)
+    from qconvex import polynomial
+    from qconvex.evaluation import (_column, _offset_realization, _performance_parts,
+                                    _robustness_parts, _row, _sensitivity_zeros)
     from qconvex.families import classical_filter
     from qconvex.qfilter import as_filter_coefficients
     from qconvex.realization import stack_outputs
@@ -637,9 +638,12 @@ def test_shared_state_stacked_realisation_is_the_stacked_rows(case, q, family, c
     bandwidth = float(np.sqrt(corners[0] * corners[-1]))
     coefficients = as_filter_coefficients(classical_filter(family, Structure(2 + q, 2, q), bandwidth))
     w0, j0 = coefficients.frequency_scale, _sensitivity_zeros(coefficients)
-    joint = _stacked_realization(problem, coefficients, w0, j0)
-    stacked = stack_outputs([_performance_realization(problem.performance, coefficients, w0, j0),
-                             _robustness_realization(problem, coefficients, w0)])
+    denominator = polynomial.scale_variable(coefficients.denominator, w0)
+    performance = _performance_parts(problem.performance, coefficients, w0, j0)
+    robustness = _robustness_parts(problem, coefficients, w0)
+    offset = _offset_realization(problem, w0)
+    joint = _column(performance, robustness, denominator, offset)
+    stacked = stack_outputs([_row(performance, denominator), _row(robustness, denominator, offset)])
     assert joint.n_states == stacked.n_states - coefficients.order
     omega = np.unique(np.concatenate([np.logspace(np.log10(corners[0]) - 2,
                                                   np.log10(corners[-1]) + 2, 200),

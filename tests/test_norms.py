@@ -15,7 +15,8 @@ import pytest
 from qconvex import Structure
 from qconvex.cases import load_case
 from qconvex.families import classical_filter
-from qconvex.evaluation import _performance_realization, _robustness_realization
+from qconvex import polynomial
+from qconvex.evaluation import _offset_realization, _performance_parts, _robustness_parts, _row
 from qconvex.norms import SAMPLES_PER_DECADE, _gains, _polish, _polish_many, hinf_norm
 from qconvex.realization import companion, stack_outputs
 from qconvex.qfilter import as_filter_coefficients
@@ -33,8 +34,10 @@ def _rows(case: str, q: int, family: str, factor: float):
     coefficients = as_filter_coefficients(classical_filter(family, Structure(2 + q, 2, q), bandwidth))
     w0 = coefficients.frequency_scale
     j0 = q + 1
-    performance = _performance_realization(problem.performance, coefficients, w0, j0)
-    robustness = _robustness_realization(problem, coefficients, w0)
+    denominator = polynomial.scale_variable(coefficients.denominator, w0)
+    performance = _row(_performance_parts(problem.performance, coefficients, w0, j0), denominator)
+    robustness = _row(_robustness_parts(problem, coefficients, w0), denominator,
+                      _offset_realization(problem, w0))
     return [robustness, performance, stack_outputs([performance.scale_outputs([0.01]), robustness]),
             coefficients.q_realization(w0)]
 

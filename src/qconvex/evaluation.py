@@ -718,9 +718,9 @@ def _evaluate_other(problem: object, q_filter: object, tolerance: float,
 
 def _robustness_parts(problem: StackedProblem, coefficients: FilterCoefficients, w0: float
                       ) -> tuple[Realization, NDArray[np.float64]]:
-    """(W_B (s' + 1)^-e, the numerator M (s' + 1)^e in s'): the weight part of the W_B Q
-    row, with e = max(excess of W_B, 0) poles at s' = -1 making it proper, and the
-    filter numerator that takes the matching factor."""
+    """(W_B (s' + 1)^-e, the numerator M (s' + 1)^e in s'): the two parts of the row W_B Q
+    in s' = s / w0, W_B possibly improper by e <= k: W_B gets e = max(excess, 0) poles at
+    s' = -1 and Q's numerator the matching factor (s' + 1)^e."""
     weight = problem.robustness
     assert isinstance(weight, RationalWeight)
     extra = max(weight.excess, 0)
@@ -741,7 +741,18 @@ def _offset_realization(problem: StackedProblem, w0: float) -> Realization | Non
 def _performance_parts(weight: RationalWeight, coefficients: FilterCoefficients, w0: float,
                        j0: int) -> tuple[Realization, NDArray[np.float64]]:
     """(W_C s^j0 made proper, the numerator R (s' + 1)^e in s'): the two parts of the
-    W_C (1 - Q) row of :func:`_performance_realization`."""
+    row W_C (1 - Q) in s' = s / w0, with 1 - Q = s^j0 R(s) / N(s).
+
+    The j0 zeros of 1 - Q at s = 0 are handed to the weight, W_C(s) s^j0 (its r
+    integrators cancelled exactly), and the cascade pairs them with the weight's
+    slowest poles; the filter part is the proper R / N.  Realising W_C alone and
+    multiplying by s^(j0 - r) R / N instead loses the weight's low-frequency gain:
+    for the regularised weight (8), (w_c / (s + lambda))^(q+1) with lambda small,
+    the poles at -lambda and the zeros at 0 sit in different blocks and the series
+    realisation was wrong by orders of magnitude (q = 2, lambda = 1e-3 w_c / 10^4).
+    When W_C s^j0 is improper (a biproper W_C with integrators) it gets e poles at
+    s' = -1 and R / N the factor (s' + 1)^e, as the W_TD Q row does.
+    """
     weight_part, extra = weight.power_realization(w0, j0)
     reduced = polynomial.scale_variable(coefficients.sensitivity_numerator()[j0:], w0)
     return weight_part, np.convolve(reduced, _binomial_row(extra))
@@ -770,50 +781,6 @@ def _column(performance: tuple[Realization, NDArray[np.float64]],
     column = companion_outputs([performance[1], robustness[1]], denominator)
     joint = weighted_outputs(column, [performance[0], robustness[0]])
     return joint if offset is None else add_to_output(joint, offset, 1)
-
-
-def _robustness_realization(
-    problem: StackedProblem, coefficients: FilterCoefficients, w0: float
-) -> Realization:
-    """Realisation in s' = s / w0 of W_B Q (+ c), W_B possibly improper by e <= k.
-
-    W_B gets e poles at s' = -1 and Q the numerator factor (s' + 1)^e; a constant
-    row part c (proper) is added in parallel.
-    """
-    return _row(_robustness_parts(problem, coefficients, w0),
-                polynomial.scale_variable(coefficients.denominator, w0),
-                _offset_realization(problem, w0))
-
-
-def _performance_realization(
-    weight: RationalWeight, coefficients: FilterCoefficients, w0: float, j0: int
-) -> Realization:
-    """Realisation in s' = s / w0 of W_C (1 - Q), with 1 - Q = s^j0 R(s) / N(s).
-
-    The j0 zeros of 1 - Q at s = 0 are handed to the weight, W_C(s) s^j0 (its r
-    integrators cancelled exactly), and the cascade pairs them with the weight's
-    slowest poles; the filter part is the proper R / N.  Realising W_C alone and
-    multiplying by s^(j0 - r) R / N instead loses the weight's low-frequency gain:
-    for the regularised weight (8), (w_c / (s + lambda))^(q+1) with lambda small,
-    the poles at -lambda and the zeros at 0 sit in different blocks and the series
-    realisation was wrong by orders of magnitude (q = 2, lambda = 1e-3 w_c / 10^4).
-    When W_C s^j0 is improper (a biproper W_C with integrators) it gets e poles at
-    s' = -1 and R / N the factor (s' + 1)^e, as the W_TD Q row does.
-    """
-    return _row(_performance_parts(weight, coefficients, w0, j0),
-                polynomial.scale_variable(coefficients.denominator, w0))
-
-
-def _stacked_realization(problem: StackedProblem, coefficients: FilterCoefficients, w0: float,
-                         j0: int) -> Realization:
-    """Realisation in s' of the column [W_A (1 - Q); W_B Q + c] with the filter's states
-    shared (:func:`_column`)."""
-    performance = problem.performance
-    assert isinstance(performance, RationalWeight)
-    return _column(_performance_parts(performance, coefficients, w0, j0),
-                   _robustness_parts(problem, coefficients, w0),
-                   polynomial.scale_variable(coefficients.denominator, w0),
-                   _offset_realization(problem, w0))
 
 
 def _binomial_row(power: int) -> NDArray[np.float64]:
