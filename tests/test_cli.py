@@ -33,9 +33,20 @@ def test_demo_designs_in_workers_equal_the_designs_in_this_process():
         assert one.coefficients.denominator.tolist() == other.coefficients.denominator.tolist()
 
 
-def test_demo_rejects_a_worker_count_below_one(tmp_path, capsys):
-    assert main(["demo", "--output", str(tmp_path), "--workers", "0"]) == 2
-    assert "max_workers must be >= 1" in capsys.readouterr().err
+@pytest.mark.parametrize("command", [["demo"], ["compare", "--case", "hdd_fpw"]])
+def test_a_worker_count_below_one_is_a_user_error(tmp_path, capsys, command):
+    assert main(command + ["--output", str(tmp_path), "--workers", "0"]) == 2
+    assert "max_workers must be an integer >= 1" in capsys.readouterr().err
+
+
+def test_sweep_and_compare_reject_a_worker_count_below_one():
+    from qconvex.compare import compare
+    from qconvex.errors import InvalidOptionError
+    from qconvex.sweep import SweepSpec, sweep
+    with pytest.raises(InvalidOptionError, match="max_workers must be an integer >= 1"):
+        sweep(SweepSpec("two_inertia_joint", ("binomial",), (0,)), max_workers=-1)
+    with pytest.raises(InvalidOptionError, match="got 0"):
+        compare(["hdd_fpw"], [0], max_workers=0)
 
 
 def test_demo_rejects_an_unknown_method(tmp_path, capsys):

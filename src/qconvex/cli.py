@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures
-import os
 import sys
 import time
 from pathlib import Path
@@ -38,7 +37,7 @@ from .plotting import plot_design_grid
 from .progress import ProgressBar
 from .results import Design
 from .structure import Structure
-from .workers import stop_pool, submit, worker_pool
+from .workers import stop_pool, submit, worker_count, worker_pool
 
 __all__ = ["main", "demo_designs", "format_table", "EXIT_OK", "EXIT_NO_DESIGN", "EXIT_USAGE",
            "EXIT_INTERRUPTED"]
@@ -87,11 +86,9 @@ def demo_designs(case_name: str, orders: Sequence[int], methods: Sequence[str],
     is submitted first, since its designs take longest.  ``progress`` draws a bar on
     stderr (default: only when stderr is a terminal).
     """
-    if max_workers is not None and max_workers < 1:
-        raise InvalidOptionError(f"max_workers must be >= 1 (1 runs the designs in this "
-                                 f"process), got {max_workers!r}")
+    workers = worker_count(max_workers)
     jobs = [(case_name, q, method) for q in orders for method in methods]
-    workers = min(max_workers or os.cpu_count() or 1, len(jobs))
+    workers = min(workers, len(jobs))
     outcomes: dict[int, Design | str] = {}
     with ProgressBar(len(jobs), "demo", enabled=progress) as bar:
         if workers <= 1:

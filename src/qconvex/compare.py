@@ -36,7 +36,6 @@ import csv
 import io
 import json
 import math
-import os
 import time
 import warnings
 from dataclasses import dataclass, field, replace
@@ -59,7 +58,7 @@ from .evaluation import evaluate
 from .progress import ProgressBar
 from .qfilter import as_filter_coefficients
 from .structure import Structure
-from .workers import stop_pool, submit, worker_pool
+from .workers import stop_pool, submit, worker_count, worker_pool
 
 __all__ = ["Variant", "DEFAULT_VARIANTS", "ComparisonRow", "Comparison", "compare",
            "comparison_jobs", "run_comparison_job"]
@@ -556,10 +555,11 @@ def compare(
     Raises
     ------
     UnknownNameError, InvalidSpecError, InvalidOptionError, UnknownOptionError
-        For a bad input (:func:`comparison_jobs`), before any design runs.
+        For a bad input (:func:`comparison_jobs`; ``max_workers`` below 1), before any
+        design runs.
     """
+    workers = worker_count(max_workers)
     jobs = comparison_jobs(cases, internal_model_orders, variants, order_offset, time_limit, plant_family)
-    workers = max_workers or os.cpu_count() or 1
     rows: dict[int, ComparisonRow] = {}
 
     bar = ProgressBar(len(jobs), "compare", enabled=progress_bar)

@@ -58,7 +58,7 @@ from .errors import InvalidSpecError, MissingDependencyError, QconvexError, did_
 from .progress import ProgressBar
 from .spec import read_toml, require
 from .structure import Structure
-from .workers import single_blas_thread, stop_pool, submit, worker_pool
+from .workers import single_blas_thread, stop_pool, submit, worker_count, worker_pool
 
 __all__ = ["SweepSpec", "SweepJob", "SweepRow", "SweepTable", "SweepStore", "sweep", "sweep_jobs",
            "run_job", "sweep_spec_from_mapping", "load_sweep_spec", "FACTORY_Q_NAMES"]
@@ -761,6 +761,8 @@ def sweep(
     ------
     InvalidSpecError
         For a malformed spec (:func:`sweep_jobs`), before any design runs.
+    InvalidOptionError
+        For ``max_workers`` below 1.
     KeyboardInterrupt
         When interrupted; the rows finished so far are in the store.
 
@@ -770,6 +772,7 @@ def sweep(
     >>> len(table.rows)
     2
     """
+    workers = worker_count(max_workers)
     jobs = sweep_jobs(spec)
     sink = SweepStore(store) if store is not None else None
     done = sink.done() if sink is not None else {}
@@ -792,7 +795,7 @@ def sweep(
             for job in pending:
                 finished(run_job(job))
         else:
-            _run_local(pending, max_workers or os.cpu_count() or 1, finished)
+            _run_local(pending, workers, finished)
     return SweepTable(tuple(rows[index] for index in sorted(rows)), resumed=resumed)
 
 

@@ -26,12 +26,15 @@ from __future__ import annotations
 import concurrent.futures
 import contextlib
 import multiprocessing
+import os
 import signal
 import sys
 from typing import Any, Callable, Iterator
 
+from .errors import InvalidOptionError
+
 __all__ = ["WORKER_BLAS_THREADS", "START_METHOD", "limit_worker_threads", "single_blas_thread",
-           "stop_pool", "worker_pool", "submit"]
+           "stop_pool", "worker_count", "worker_pool", "submit"]
 
 #: How worker processes start ("spawn" where there is no fork server).
 START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
@@ -68,6 +71,22 @@ def single_blas_thread() -> Iterator[None]:
         return
     with threadpool_limits(limits=WORKER_BLAS_THREADS):
         yield
+
+
+def worker_count(max_workers: int | None) -> int:
+    """The number of worker processes for ``max_workers``: all cores when None.
+
+    Raises
+    ------
+    InvalidOptionError
+        If ``max_workers`` is below 1 (1 runs the jobs in the calling process).
+    """
+    if max_workers is None:
+        return os.cpu_count() or 1
+    if isinstance(max_workers, bool) or not isinstance(max_workers, int) or max_workers < 1:
+        raise InvalidOptionError(f"max_workers must be an integer >= 1 (1 runs the jobs in this "
+                                 f"process, None uses every core), got {max_workers!r}")
+    return max_workers
 
 
 def worker_pool(max_workers: int) -> concurrent.futures.ProcessPoolExecutor:
