@@ -79,13 +79,13 @@ def worker_count(max_workers: int | None) -> int:
     Raises
     ------
     InvalidOptionError
-        If ``max_workers`` is below 1 (1 runs the jobs in the calling process).
+        If ``max_workers`` is not an integer of at least 1.
     """
     if max_workers is None:
         return os.cpu_count() or 1
     if isinstance(max_workers, bool) or not isinstance(max_workers, int) or max_workers < 1:
-        raise InvalidOptionError(f"max_workers must be an integer >= 1 (1 runs the jobs in this "
-                                 f"process, None uses every core), got {max_workers!r}")
+        raise InvalidOptionError(f"max_workers must be an integer >= 1 (or None for every "
+                                 f"core), got {max_workers!r}")
     return max_workers
 
 
