@@ -13,7 +13,7 @@ is possible at all:
   without the searches (what a design that stops at its starts would cost), and the
   best start's gamma as a fraction of the default's (what it would give up).
 * ``evaluate``: ``qconvex.evaluate`` on (29) for the fixed-pole SOCP filters of
-  ``speed_targets.py evaluate``.  The time inside SLICOT AB13DD and inside the level
+  ``speed_targets.py evaluate`` (the same rows, from its generators).  The time inside SLICOT AB13DD and inside the level
   tests (the Hamiltonian eigenvalue problems that certify each norm,
   ``qconvex.norms._level_candidates``) is measured per evaluation: their sum is
   the time an evaluation with the same certificate would take if every other step
@@ -37,8 +37,8 @@ from typing import Callable, Iterator
 
 import qconvex.norms as norms
 import qconvex.routes.pole_choice as pole_choice
-from qconvex import Structure, design, evaluate, hinf_limit
-from qconvex.cases import CASE_NAMES, load_case
+from qconvex import design, evaluate, hinf_limit
+from speed_targets import default_rows, fixed_pole_filters
 
 
 class _Stopwatch:
@@ -90,28 +90,23 @@ def run_design() -> None:
 
     ratios, floors, fractions, shares = [], [], [], []
     with _patched(pole_choice, "search_poles", watch.wrap("search", search)):
-        for name in CASE_NAMES:
-            case = load_case(name)
-            k = case.relative_degree
-            for q in (0, 1, 2):
-                problem = case.inner_loop_problem(q)
-                structure = Structure(k + q + 2, k, q)
-                start = time.perf_counter()
-                hinf_limit(problem, k)
-                limit_time = time.perf_counter() - start
-                watch.reset()
-                start = time.perf_counter()
-                result = design(problem, structure, method="socp")
-                design_time = time.perf_counter() - start
-                searched = watch.seconds.get("search", 0.0)
-                best_start = max(watch.records, default=result.gamma)
-                ratios.append(design_time / limit_time)
-                floors.append((design_time - searched) / limit_time)
-                fractions.append(best_start / result.gamma)
-                shares.append(searched / design_time)
-                print(f"{name:<22}{q:>2}{structure.order:>3} | {limit_time:9.3f} "
-                      f"{design_time:10.3f} {searched:10.3f} | {ratios[-1]:6.1f} "
-                      f"{floors[-1]:9.1f} | {fractions[-1]:10.4f}", flush=True)
+        for name, q, problem, structure in default_rows():
+            start = time.perf_counter()
+            hinf_limit(problem, structure.relative_degree)
+            limit_time = time.perf_counter() - start
+            watch.reset()
+            start = time.perf_counter()
+            result = design(problem, structure, method="socp")
+            design_time = time.perf_counter() - start
+            searched = watch.seconds.get("search", 0.0)
+            best_start = max(watch.records, default=result.gamma)
+            ratios.append(design_time / limit_time)
+            floors.append((design_time - searched) / limit_time)
+            fractions.append(best_start / result.gamma)
+            shares.append(searched / design_time)
+            print(f"{name:<22}{q:>2}{structure.order:>3} | {limit_time:9.3f} "
+                  f"{design_time:10.3f} {searched:10.3f} | {ratios[-1]:6.1f} "
+                  f"{floors[-1]:9.1f} | {fractions[-1]:10.4f}", flush=True)
     below = sum(fraction < 0.999 for fraction in fractions)
     print(f"\nratio design / hinf_limit: median {statistics.median(ratios):.2f}, "
           f"max {max(ratios):.2f}; without the pole searches: median "
@@ -134,31 +129,24 @@ def run_evaluate(repeats: int) -> None:
     with _patched(norms, "_ab13dd", watch.wrap("ab13dd", norms._ab13dd)), \
             _patched(norms, "_level_candidates",
                      watch.wrap("levels", norms._level_candidates)):
-        for name in CASE_NAMES:
-            case = load_case(name)
-            k = case.relative_degree
-            for q in (0, 1, 2):
-                problem = case.inner_loop_problem(q)
-                for n in range(k + q + 1, min(8, k + q + 4) + 1):
-                    q_filter = design(problem, Structure(n, k, q), method="socp",
-                                      poles="binomial", pole_updates=0).q_filter
-                    times, splits = [], []
-                    for _ in range(repeats):
-                        watch.reset()
-                        start = time.perf_counter()
-                        evaluate(problem, q_filter)
-                        times.append(time.perf_counter() - start)
-                        splits.append((watch.seconds.get("ab13dd", 0.0),
-                                       watch.seconds.get("levels", 0.0),
-                                       watch.calls.get("ab13dd", 0)))
-                    total = statistics.median(times)
-                    ab13dd = statistics.median(split[0] for split in splits)
-                    levels = statistics.median(split[1] for split in splits)
-                    totals.append(total)
-                    floors.append(ab13dd + levels)
-                    print(f"{name:<22}{q:>2}{n:>3} | {total * 1e3:7.2f} {ab13dd * 1e3:7.2f} "
-                          f"{levels * 1e3:7.2f} {(ab13dd + levels) * 1e3:7.2f} | "
-                          f"{splits[0][2]:5d}", flush=True)
+        for name, q, n, problem, q_filter in fixed_pole_filters():
+            times, splits = [], []
+            for _ in range(repeats):
+                watch.reset()
+                start = time.perf_counter()
+                evaluate(problem, q_filter)
+                times.append(time.perf_counter() - start)
+                splits.append((watch.seconds.get("ab13dd", 0.0),
+                               watch.seconds.get("levels", 0.0),
+                               watch.calls.get("ab13dd", 0)))
+            total = statistics.median(times)
+            ab13dd = statistics.median(split[0] for split in splits)
+            levels = statistics.median(split[1] for split in splits)
+            totals.append(total)
+            floors.append(ab13dd + levels)
+            print(f"{name:<22}{q:>2}{n:>3} | {total * 1e3:7.2f} {ab13dd * 1e3:7.2f} "
+                  f"{levels * 1e3:7.2f} {(ab13dd + levels) * 1e3:7.2f} | "
+                  f"{splits[0][2]:5d}", flush=True)
     print(f"\nevaluate: median {statistics.median(totals) * 1e3:.2f} ms; AB13DD and the level "
           f"tests alone: median {statistics.median(floors) * 1e3:.2f} ms, max "
           f"{max(floors) * 1e3:.2f} ms over {len(totals)} filters\n")

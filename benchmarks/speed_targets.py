@@ -27,8 +27,9 @@ import subprocess
 import sys
 import tempfile
 import time
+from typing import Any, Iterator
 
-from qconvex import Structure, design, evaluate, hinf_limit
+from qconvex import InnerLoopProblem, Structure, design, evaluate, hinf_limit
 from qconvex.cases import CASE_NAMES, load_case
 
 
@@ -41,39 +42,19 @@ def _timed(function, repeats: int) -> tuple[float, object]:
     return statistics.median(times), value
 
 
-def run_design(method: str, repeats: int) -> None:
-    print(f"default {method} at n = k + q + 2 against hinf_limit(problem, k); wall time, "
-          f"median of {repeats}")
-    header = (f"{'case':<22}{'q':>2}{'n':>3} | {'limit (s)':>9} {'design (s)':>10} "
-              f"{'ratio':>6} | {'gamma':>12} {'/limit':>7}")
-    print(header)
-    print("-" * len(header))
-    ratios = []
+def default_rows() -> Iterator[tuple[str, int, InnerLoopProblem, Structure]]:
+    """(case, q, problem (29), Structure(k + q + 2, k, q)) of every built-in case, q = 0, 1, 2."""
     for name in CASE_NAMES:
         case = load_case(name)
         k = case.relative_degree
         for q in (0, 1, 2):
-            problem = case.inner_loop_problem(q)
-            structure = Structure(k + q + 2, k, q)
-            limit_times, design_times = [], []
-            limit = result = None
-            for _ in range(repeats):  # alternate, so that load hits both alike
-                t, limit = _timed(lambda: hinf_limit(problem, k), 1)
-                limit_times.append(t)
-                t, result = _timed(lambda: design(problem, structure, method=method), 1)
-                design_times.append(t)
-            lt, dt = statistics.median(limit_times), statistics.median(design_times)
-            ratios.append(dt / lt)
-            print(f"{name:<22}{q:>2}{structure.order:>3} | {lt:9.3f} {dt:10.3f} {dt / lt:6.1f} | "
-                  f"{result.gamma:12.6g} {result.gamma / limit.gamma:7.4f}", flush=True)
-    print(f"\nratio design / hinf_limit: median {statistics.median(ratios):.2f}, "
-          f"max {max(ratios):.2f}\n")
+            yield name, q, case.inner_loop_problem(q), Structure(k + q + 2, k, q)
 
 
-def run_evaluate(repeats: int) -> None:
-    print(f"evaluate() on (29), fixed-pole SOCP filters (binomial poles); median of {repeats}")
-    times = []
-    rows = []
+def fixed_pole_filters() -> Iterator[tuple[str, int, int, InnerLoopProblem, Any]]:
+    """(case, q, n, problem (29), Q) of the evaluate timings: fixed-pole SOCP filters
+    (binomial poles, no pole update) of every case, q = 0, 1, 2 and
+    n = k + q + 1 .. min(8, k + q + 4), designed here (untimed)."""
     for name in CASE_NAMES:
         case = load_case(name)
         k = case.relative_degree
@@ -82,9 +63,42 @@ def run_evaluate(repeats: int) -> None:
             for n in range(k + q + 1, min(8, k + q + 4) + 1):
                 q_filter = design(problem, Structure(n, k, q), method="socp", poles="binomial",
                                   pole_updates=0).q_filter
-                t, evaluation = _timed(lambda: evaluate(problem, q_filter), repeats)
-                times.append(t)
-                rows.append((name, q, n, t, evaluation.gamma))
+                yield name, q, n, problem, q_filter
+
+
+def run_design(method: str, repeats: int) -> None:
+    print(f"default {method} at n = k + q + 2 against hinf_limit(problem, k); wall time, "
+          f"median of {repeats}")
+    header = (f"{'case':<22}{'q':>2}{'n':>3} | {'limit (s)':>9} {'design (s)':>10} "
+              f"{'ratio':>6} | {'gamma':>12} {'/limit':>7}")
+    print(header)
+    print("-" * len(header))
+    ratios = []
+    for name, q, problem, structure in default_rows():
+        k = structure.relative_degree
+        limit_times, design_times = [], []
+        limit = result = None
+        for _ in range(repeats):  # alternate, so that load hits both alike
+            t, limit = _timed(lambda: hinf_limit(problem, k), 1)
+            limit_times.append(t)
+            t, result = _timed(lambda: design(problem, structure, method=method), 1)
+            design_times.append(t)
+        lt, dt = statistics.median(limit_times), statistics.median(design_times)
+        ratios.append(dt / lt)
+        print(f"{name:<22}{q:>2}{structure.order:>3} | {lt:9.3f} {dt:10.3f} {dt / lt:6.1f} | "
+              f"{result.gamma:12.6g} {result.gamma / limit.gamma:7.4f}", flush=True)
+    print(f"\nratio design / hinf_limit: median {statistics.median(ratios):.2f}, "
+          f"max {max(ratios):.2f}\n")
+
+
+def run_evaluate(repeats: int) -> None:
+    print(f"evaluate() on (29), fixed-pole SOCP filters (binomial poles); median of {repeats}")
+    times = []
+    rows = []
+    for name, q, n, problem, q_filter in fixed_pole_filters():
+        t, evaluation = _timed(lambda: evaluate(problem, q_filter), repeats)
+        times.append(t)
+        rows.append((name, q, n, t, evaluation.gamma))
     for name, q, n, t, gamma in rows:
         print(f"{name:<22}{q:>2}{n:>3} | {t * 1e3:7.2f} ms | gamma {gamma:.10g}")
     print(f"\nevaluate: median {statistics.median(times) * 1e3:.2f} ms, "
