@@ -13,18 +13,18 @@ is possible at all:
   without the searches (what a design that stops at its starts would cost), and the
   best start's gamma as a fraction of the default's (what it would give up).
 * ``evaluate``: ``qconvex.evaluate`` on (29) for the fixed-pole SOCP filters of
-  ``speed_targets.py evaluate`` (the same rows, from its generators).  The time inside SLICOT AB13DD and inside the level
-  tests (the Hamiltonian eigenvalue problems that certify each norm,
-  ``qconvex.norms._level_candidates``) is measured per evaluation: their sum is
-  the time an evaluation with the same certificate would take if every other step
-  (the rows' realisations, the exact samples, the polishing, the cross-checks) were
-  free.
+  ``speed_targets.py evaluate`` (the same rows, from its generators).  The time
+  inside SLICOT AB13DD and inside the level tests (the Hamiltonian eigenvalue
+  problems that certify each norm, ``qconvex.norms._level_candidates``) is measured
+  per evaluation: their sum is the time an evaluation with the same certificate
+  would take if every other step (the rows' realisations, the exact samples, the
+  polishing, the cross-checks) were free.
 
 The instrumentation wraps the measured functions in this process only (the design
 and the evaluation run unchanged; the figures are the same bit for bit).
 
-Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/speed_floors.py [design] [evaluate]``
-(default: both).
+Run: ``OPENBLAS_NUM_THREADS=1 python benchmarks/speed_floors.py [design] [evaluate] [--repeats 5]``
+(default: both; ``--repeats`` is the number of timed runs of each evaluation).
 """
 
 from __future__ import annotations
@@ -42,7 +42,8 @@ from speed_targets import default_rows, fixed_pole_filters
 
 
 class _Stopwatch:
-    """Time and calls spent in the wrapped functions since the last reset."""
+    """Time and calls spent in the wrapped functions since the last reset, and values
+    the wrappers record (the gammas of the starts handed to the pole search)."""
 
     def __init__(self) -> None:
         self.seconds: dict[str, float] = {}
