@@ -23,7 +23,6 @@ Progress bars go to stderr, only when it is a terminal and ``--quiet`` is not gi
 from __future__ import annotations
 
 import argparse
-import concurrent.futures
 import sys
 import time
 from pathlib import Path
@@ -37,7 +36,7 @@ from .plotting import plot_design_grid
 from .progress import ProgressBar
 from .results import Design
 from .structure import Structure
-from .workers import stop_pool, submit, worker_count, worker_pool
+from .workers import run_in_pool, worker_count
 
 __all__ = ["main", "demo_designs", "format_table", "EXIT_OK", "EXIT_NO_DESIGN", "EXIT_USAGE",
            "EXIT_INTERRUPTED"]
@@ -96,18 +95,14 @@ def demo_designs(case_name: str, orders: Sequence[int], methods: Sequence[str],
                 outcomes[index] = _demo_job(job)
                 bar.update(f"{job[2]} q={job[1]}")
         else:
-            pool = worker_pool(workers)
-            try:
-                order = sorted(range(len(jobs)), key=lambda index: -jobs[index][1])
-                futures = {submit(pool, _demo_job, jobs[index]): index for index in order}
-                for future in concurrent.futures.as_completed(futures):
-                    index = futures[future]
-                    outcomes[index] = future.result()
-                    bar.update(f"{jobs[index][2]} q={jobs[index][1]}")
-            except BaseException:
-                stop_pool(pool)
-                raise
-            pool.shutdown(wait=True)
+            order = sorted(range(len(jobs)), key=lambda index: -jobs[index][1])
+
+            def finished(position: int, outcome: Design | str) -> None:
+                index = order[position]
+                outcomes[index] = outcome
+                bar.update(f"{jobs[index][2]} q={jobs[index][1]}")
+
+            run_in_pool(_demo_job, [jobs[index] for index in order], workers, finished)
     ordered = [outcomes[index] for index in range(len(jobs))]
     return ([item for item in ordered if isinstance(item, Design)],
             [item for item in ordered if isinstance(item, str)])

@@ -40,7 +40,6 @@ References
 
 from __future__ import annotations
 
-import concurrent.futures
 import csv
 import dataclasses
 import inspect
@@ -58,7 +57,7 @@ from .errors import InvalidSpecError, MissingDependencyError, QconvexError, did_
 from .progress import ProgressBar
 from .spec import read_toml, require
 from .structure import Structure
-from .workers import single_blas_thread, stop_pool, submit, worker_count, worker_pool
+from .workers import run_in_pool, single_blas_thread, worker_count
 
 __all__ = ["SweepSpec", "SweepJob", "SweepRow", "SweepTable", "SweepStore", "sweep", "sweep_jobs",
            "run_job", "sweep_spec_from_mapping", "load_sweep_spec", "FACTORY_Q_NAMES"]
@@ -800,15 +799,7 @@ def sweep(
 
 
 def _run_local(jobs: Sequence[SweepJob], workers: int, finished: Callable[[SweepRow], None]) -> None:
-    pool = worker_pool(workers)
-    try:
-        futures = [submit(pool, run_job, job) for job in jobs]
-        for future in concurrent.futures.as_completed(futures):
-            finished(future.result())
-    except BaseException:
-        stop_pool(pool)
-        raise
-    pool.shutdown(wait=True)
+    run_in_pool(run_job, jobs, workers, lambda _, row: finished(row))
 
 
 def _run_dask(client: Any, jobs: Sequence[SweepJob], finished: Callable[[SweepRow], None]) -> None:

@@ -29,12 +29,12 @@ import multiprocessing
 import os
 import signal
 import sys
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterator, Sequence
 
 from .errors import InvalidOptionError
 
 __all__ = ["WORKER_BLAS_THREADS", "START_METHOD", "limit_worker_threads", "single_blas_thread",
-           "stop_pool", "worker_count", "worker_pool", "submit"]
+           "stop_pool", "worker_count", "worker_pool", "submit", "run_in_pool"]
 
 #: How worker processes start ("spawn" where there is no fork server).
 START_METHOD = "forkserver" if "forkserver" in multiprocessing.get_all_start_methods() else "spawn"
@@ -108,6 +108,26 @@ def submit(pool: concurrent.futures.ProcessPoolExecutor, function: Callable[[Any
     payload = cloudpickle.dumps((function, argument))
     with _main_not_rerun():  # a worker (and the fork server) may start here
         return pool.submit(_call_pickled, payload)
+
+
+def run_in_pool(function: Callable[[Any], Any], jobs: Sequence[Any], max_workers: int,
+                finished: Callable[[int, Any], None]) -> None:
+    """Run ``function(job)`` for every job in a :func:`worker_pool`, submitted in order,
+    and call ``finished(position in jobs, result)`` here as each one completes.
+
+    Any exception, from a job or from ``finished`` (a KeyboardInterrupt too), stops the
+    pool at once (:func:`stop_pool`) and is raised again; otherwise the pool is shut
+    down after the last job.
+    """
+    pool = worker_pool(max_workers)
+    try:
+        futures = {submit(pool, function, job): position for position, job in enumerate(jobs)}
+        for future in concurrent.futures.as_completed(futures):
+            finished(futures[future], future.result())
+    except BaseException:
+        stop_pool(pool)
+        raise
+    pool.shutdown(wait=True)
 
 
 @contextlib.contextmanager
