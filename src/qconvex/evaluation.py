@@ -650,11 +650,10 @@ def _refined_grid_gamma(problem: StackedProblem, coefficients: FilterCoefficient
     ``CROSS_CHECK_REFINEMENTS`` of them, best first) is sampled finely between its
     neighbours, and each basin's best fine sample is refined by zooming in on it
     (vectorised samples, no scalar search, all basins in one call per stage): the
-    pointwise gamma can have
-    several basins of nearly equal depth, and the sampled best need not lie in the
-    deepest (measured: an 8-fold pole at 9.12e-5 rad/s, sampled best 0.0019152 at
-    5.3e-5 rad/s, true minimum 0.0019037 at 9.67e-5 rad/s).  Every pointwise value
-    bounds the true gamma from above.
+    pointwise gamma can have several basins of nearly equal depth, and the sampled
+    best need not lie in the deepest (measured: an 8-fold pole at 9.12e-5 rad/s,
+    sampled best 0.0019152 at 5.3e-5 rad/s, true minimum 0.0019037 at 9.67e-5
+    rad/s).  Every pointwise value bounds the true gamma from above.
     """
     bound, index = grid_gamma(a, b)
     where = float(omega[index])
